@@ -1,0 +1,151 @@
+"""Tree -> GLSL: the expression, the displacement function, and whole shaders.
+
+Every target shares one function,
+
+    vec3 sb_displacement(vec3 p, vec3 n, float t, float amplitude, float max_displacement)
+
+built from the same primitive table as numpy, with the same amplitude factor, the
+same per-component clamp and the same "non-finite -> 0" rule (numeric.py).  Only
+validated trees reach this module, and it splices nothing but table entries,
+variable names and formatted numbers: no user text ever enters shader code.
+"""
+
+from __future__ import annotations
+
+from .numeric import DEFAULT_MAX_DISPLACEMENT
+from .primitives import GLSL_HELPERS, PRIMITIVES
+from .tree import Genome, Tree, format_constant
+
+# The line three.js needs after `#include <begin_vertex>` (transformed and
+# objectNormal are three's own names; the uniforms are declared by three_snippet).
+THREE_UNIFORMS = {"sbTime": 0.0, "sbAmplitude": 1.0, "sbMaxDisplacement": DEFAULT_MAX_DISPLACEMENT}
+THREE_INJECTION = "transformed += sb_displacement(transformed, objectNormal, sbTime, sbAmplitude, sbMaxDisplacement);"
+
+
+def literal(value: float) -> str:
+    """A GLSL float literal for ``value`` (always with '.' or an exponent)."""
+    text = format_constant(value)
+    if "." not in text and "e" not in text:
+        text += ".0"
+    return f"({text})" if text.startswith("-") else text
+
+
+def expression(tree: Tree) -> str:
+    """GLSL float expression of ``tree`` over the float variables x, y, z, t."""
+    # Post-order with an explicit stack so a deep tree costs no Python recursion.
+    out: list[str] = []
+    stack: list[tuple[Tree, bool]] = [(tree, False)]
+    while stack:
+        node, visited = stack.pop()
+        if isinstance(node, list):
+            if not visited:
+                stack.append((node, True))
+                stack.extend((child, False) for child in reversed(node[1:]))
+                continue
+            arity = len(node) - 1
+            args = out[-arity:]
+            del out[-arity:]
+            out.append(PRIMITIVES[node[0]].glsl.format(*args))
+        elif isinstance(node, str):
+            out.append(node)
+        else:
+            out.append(literal(node))
+    return out[0]
+
+
+def displacement_function(genome: Genome) -> str:
+    """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
+    lines = [GLSL_HELPERS.rstrip("\n")]
+    for index, tree in enumerate(genome.trees):
+        lines.append(f"float sb_f{index}(float x, float y, float z, float t) {{ return {expression(tree)}; }}")
+    if genome.mode == "axes":
+        raw = "vec3(sb_f0(p.x, p.y, p.z, t), sb_f1(p.x, p.y, p.z, t), sb_f2(p.x, p.y, p.z, t))"
+    elif genome.mode == "normal":
+        raw = "sb_f0(p.x, p.y, p.z, t) * n"
+    else:
+        raw = "vec3(sb_f0(p.x, p.y, p.z, t))"
+    lines.append(
+        "float sb_finite(float v) { return (isnan(v) || isinf(v)) ? 0.0 : v; }\n"
+        "vec3 sb_displacement(vec3 p, vec3 n, float t, float amplitude, float max_displacement) {\n"
+        f"  vec3 d = amplitude * {raw};\n"
+        "  d = vec3(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));\n"
+        "  return clamp(d, -max_displacement, max_displacement);\n"
+        "}"
+    )
+    return "\n".join(lines) + "\n"
+
+
+def three_snippet(genome: Genome) -> str:
+    """Declarations to put before three.js's ``void main()`` (see THREE_INJECTION)."""
+    uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
+    return uniforms + displacement_function(genome)
+
+
+def three_export(genome: Genome) -> str:
+    """A self-contained JavaScript snippet that applies ``genome`` to a three.js material."""
+    declarations = three_snippet(genome).replace("\\", "\\\\").replace("`", "\\`")
+    defaults = ", ".join(f"{name}: {{ value: {value!r} }}" for name, value in THREE_UNIFORMS.items())
+    return f"""\
+// shapebreeder perturbation for three.js: material.onBeforeCompile = applyPerturbation;
+// Positions are in shapebreeder units (model centred, largest extent 10).
+// Animate with material.userData.shader.uniforms.sbTime.value = seconds.
+const declarations = `
+{declarations}`;
+export function applyPerturbation(shader) {{
+  Object.assign(shader.uniforms, {{ {defaults} }});
+  shader.vertexShader = shader.vertexShader
+    .replace('void main() {{', declarations + '\\nvoid main() {{')
+    .replace('#include <begin_vertex>', '#include <begin_vertex>\\n{THREE_INJECTION}');
+  this.userData.shader = shader;
+}}
+"""
+
+
+def standalone_vertex_shader(genome: Genome) -> str:
+    """A complete GLSL ES 3.00 vertex shader (WebGL2 / OpenGL ES 3)."""
+    return f"""\
+#version 300 es
+// shapebreeder perturbation, standalone.  model_scale converts model units to
+// shapebreeder units (model centred, largest extent 10).
+precision highp float;
+in vec3 position;
+in vec3 normal;
+uniform mat4 modelViewMatrix;
+uniform mat4 projectionMatrix;
+uniform mat3 normalMatrix;
+uniform float time;
+uniform float amplitude;
+uniform float max_displacement;
+uniform float model_scale;
+out vec3 vViewPosition;
+out vec3 vNormal;
+{displacement_function(genome)}
+void main() {{
+  vec3 p = position + sb_displacement(position * model_scale, normal, time, amplitude, max_displacement) / model_scale;
+  vec4 mvPosition = modelViewMatrix * vec4(p, 1.0);
+  vViewPosition = -mvPosition.xyz;
+  vNormal = normalize(normalMatrix * normal);
+  gl_Position = projectionMatrix * mvPosition;
+}}
+"""
+
+
+def godot_shader(genome: Genome) -> str:
+    """A Godot 4 spatial ``.gdshader`` applying the perturbation in vertex()."""
+    return f"""\
+shader_type spatial;
+// shapebreeder perturbation for Godot 4.  model_scale converts model units to
+// shapebreeder units (model centred, largest extent 10).  Normals are not
+// recomputed: use a flat-shaded material or recompute in fragment().
+uniform float amplitude = 1.0;
+uniform float max_displacement = {literal(DEFAULT_MAX_DISPLACEMENT)};
+uniform float model_scale = 1.0;
+uniform float time_scale = 1.0;
+{displacement_function(genome)}
+void vertex() {{
+  VERTEX += sb_displacement(VERTEX * model_scale, NORMAL, TIME * time_scale, amplitude, max_displacement) / model_scale;
+}}
+"""
+
+
+TARGETS = {"three": three_export, "glsl": standalone_vertex_shader, "godot": godot_shader}

@@ -1,0 +1,186 @@
+"""Expression trees as nested JSON arrays: validation, limits, genomes, infix printing.
+
+A tree is a JSON number (a constant), a variable name (``"x"``), or a list whose
+first item is a primitive name and whose other items are its argument trees:
+``["sin", ["mul", "y", "t"]]``.  Validation is iterative, so a nesting bomb costs
+no recursion, and stops at the first node over a limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Union
+
+from .errors import InvalidTree
+from .primitives import PRIMITIVES, VARIABLES
+
+Tree = Union[float, str, list]
+
+MAX_DEPTH = 17  # DEAP's static height limit in the paper; a single leaf has depth 0
+MAX_NODES = 500
+# Constants stay well inside float32 so numpy and GLSL read the same literal.
+MAX_CONSTANT = 1e6
+MODES: dict[str, int] = {"uniform": 1, "axes": 3, "normal": 1}
+
+
+def validate_tree(raw: Any, max_depth: int = MAX_DEPTH, max_nodes: int = MAX_NODES) -> Tree:
+    """Return a clean copy of ``raw`` (constants as float) or raise InvalidTree."""
+    nodes = 0
+    # Build the copy with an explicit stack: (raw node, path, depth, parent list).
+    root: list = []
+    stack: list[tuple[Any, tuple[int, ...], int, list]] = [(raw, (), 0, root)]
+    while stack:
+        node, path, depth, out = stack.pop()
+        nodes += 1
+        if nodes > max_nodes:
+            raise InvalidTree(f"tree has more than {max_nodes} nodes")
+        if depth > max_depth:
+            raise InvalidTree(f"tree is deeper than {max_depth}", path)
+        if isinstance(node, bool):
+            raise InvalidTree(f"{str(node).lower()} is not a number, variable or list", path)
+        if isinstance(node, (int, float)):
+            value = float(node)
+            if not math.isfinite(value):
+                raise InvalidTree("constant is not finite", path)
+            if abs(value) > MAX_CONSTANT:
+                raise InvalidTree(f"constant {value:g} is outside ±{MAX_CONSTANT:g}", path)
+            out.append(value)
+        elif isinstance(node, str):
+            if node not in VARIABLES:
+                hint = " (functions go first in a list)" if node in PRIMITIVES else ""
+                raise InvalidTree(
+                    f"unknown variable {node[:40]!r}{hint}; expected one of {', '.join(VARIABLES)}", path
+                )
+            out.append(node)
+        elif isinstance(node, list):
+            if not node:
+                raise InvalidTree("empty list is not a tree", path)
+            name = node[0]
+            if not isinstance(name, str) or name not in PRIMITIVES:
+                shown = name[:40] if isinstance(name, str) else type(name).__name__
+                raise InvalidTree(f"unknown function {shown!r}", path)
+            arity = PRIMITIVES[name].arity
+            if len(node) - 1 != arity:
+                raise InvalidTree(f"{name} takes {arity} argument(s), got {len(node) - 1}", path)
+            copy: list = [name]
+            out.append(copy)
+            # Push children reversed so they are appended in order.
+            for index in range(len(node) - 1, 0, -1):
+                stack.append((node[index], path + (index,), depth + 1, copy))
+        else:
+            raise InvalidTree(f"{type(node).__name__} is not a number, variable or list", path)
+    return root[0]
+
+
+def depth(tree: Tree) -> int:
+    """Height of the tree: 0 for a leaf."""
+    best = 0
+    stack = [(tree, 0)]
+    while stack:
+        node, d = stack.pop()
+        best = max(best, d)
+        if isinstance(node, list):
+            stack.extend((child, d + 1) for child in node[1:])
+    return best
+
+
+def size(tree: Tree) -> int:
+    """Number of nodes."""
+    count = 0
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        count += 1
+        if isinstance(node, list):
+            stack.extend(node[1:])
+    return count
+
+
+@dataclass(frozen=True)
+class Genome:
+    """A deformation: a mode and its trees (one, or three for ``axes``)."""
+
+    mode: str
+    trees: tuple[Tree, ...]
+
+    def to_json(self) -> dict:
+        return {"mode": self.mode, "trees": list(self.trees)}
+
+
+def validate_genome(raw: Any) -> Genome:
+    """Validate ``{"mode": M, "trees": [...]}``; raise InvalidTree naming the problem."""
+    if not isinstance(raw, dict):
+        raise InvalidTree("genome must be an object with 'mode' and 'trees'")
+    unknown = set(raw) - {"mode", "trees"}
+    if unknown:
+        raise InvalidTree(f"unknown genome field(s): {', '.join(sorted(map(str, unknown)))[:80]}")
+    mode = raw.get("mode", "uniform")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise InvalidTree(f"unknown mode {str(mode)[:40]!r}; expected one of {', '.join(MODES)}")
+    trees = raw.get("trees")
+    if not isinstance(trees, list):
+        raise InvalidTree("genome 'trees' must be a list of trees")
+    if len(trees) != MODES[mode]:
+        raise InvalidTree(f"mode {mode!r} needs {MODES[mode]} tree(s), got {len(trees)}")
+    clean = []
+    for index, tree in enumerate(trees):
+        try:
+            clean.append(validate_tree(tree))
+        except InvalidTree as error:
+            raise InvalidTree(f"tree {index}: {error.message}", error.path) from None
+    return Genome(mode, tuple(clean))
+
+
+# --- infix text ---------------------------------------------------------------
+
+UNARY_PRECEDENCE = 3  # unary minus binds tighter than * and /, as in C
+ATOM_PRECEDENCE = 4
+
+
+def format_constant(value: float) -> str:
+    """Shortest text that reads back as exactly ``value`` (Python's repr)."""
+    return repr(float(value))
+
+
+def to_text(tree: Tree) -> str:
+    """Infix text with the fewest parentheses that parse back to the same tree."""
+    return _text(tree)[0]
+
+
+def _text(node: Tree) -> tuple[str, int]:
+    # Returns (text, precedence of its outermost operator).
+    if isinstance(node, str):
+        return node, ATOM_PRECEDENCE
+    if isinstance(node, float):
+        text = format_constant(node)
+        # A negative constant reads as unary minus on a literal: same binding.
+        return text, UNARY_PRECEDENCE if text.startswith("-") else ATOM_PRECEDENCE
+    name, *args = node
+    primitive = PRIMITIVES[name]
+    if primitive.infix:
+        left, left_prec = _text(args[0])
+        right, right_prec = _text(args[1])
+        if left_prec < primitive.precedence:
+            left = f"({left})"
+        # Operators are read left-associatively, so an equal-precedence right
+        # operand needs parentheses to stay the same tree.
+        if right_prec <= primitive.precedence:
+            right = f"({right})"
+        return f"{left} {primitive.infix} {right}", primitive.precedence
+    if name == "neg":
+        inner, inner_prec = _text(args[0])
+        # "-0.5" would read back as a constant and "--x" is unreadable: wrap both.
+        if inner_prec < ATOM_PRECEDENCE or _is_unsigned_number(args[0]):
+            inner = f"({inner})"
+        return f"-{inner}", UNARY_PRECEDENCE
+    return f"{name}({', '.join(_text(a)[0] for a in args)})", ATOM_PRECEDENCE
+
+
+def _is_unsigned_number(node: Tree) -> bool:
+    return isinstance(node, float) and not format_constant(node).startswith("-")
+
+
+def genome_text(genome: Genome) -> str:
+    """Text of a genome for people: one expression, or three joined by '; '."""
+    return "; ".join(to_text(tree) for tree in genome.trees)
