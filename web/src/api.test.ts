@@ -1,0 +1,89 @@
+import { describe, expect, it } from 'vitest';
+import { ApiClient, ApiError, checkEvolution } from './api';
+
+interface Call {
+  url: string;
+  init: RequestInit | undefined;
+}
+
+function client(respond: (call: Call) => Response | Promise<Response>): { api: ApiClient; calls: Call[] } {
+  const calls: Call[] = [];
+  const api = new ApiClient('', async (url, init) => {
+    const call = { url, init };
+    calls.push(call);
+    return respond(call);
+  });
+  return { api, calls };
+}
+
+function json(body: unknown, status = 200, type = 'application/json'): Response {
+  return new Response(JSON.stringify(body), { status, headers: { 'Content-Type': type } });
+}
+
+const individual = { id: 'i0', genome: { mode: 'uniform', trees: ['x'] }, text: 'x', glsl: 'vec3 sb_displacement' };
+const evolution = { id: 'abc', generation: 0, params: { population: 100 }, shown: Array(9).fill(individual) };
+
+describe('ApiClient', () => {
+  it('creates an evolution with a JSON body', async () => {
+    const { api, calls } = client(() => json(evolution, 201));
+    const created = await api.createEvolution({});
+    expect(created.id).toBe('abc');
+    expect(created.shown).toHaveLength(9);
+    expect(calls[0]!.url).toBe('/api/evolutions');
+    expect(calls[0]!.init?.method).toBe('POST');
+    expect(calls[0]!.init?.body).toBe('{"params":{}}');
+    expect((calls[0]!.init?.headers as Record<string, string>)['Content-Type']).toBe('application/json');
+  });
+
+  it('escapes ids in paths', async () => {
+    const { api, calls } = client(() => json(evolution));
+    await api.getEvolution('a/b c');
+    expect(calls[0]!.url).toBe('/api/evolutions/a%2Fb%20c');
+  });
+
+  it('turns a problem+json response into a readable ApiError', async () => {
+    const problem = { type: 'about:blank', title: 'Not Found', status: 404, detail: 'No evolution "zzz".' };
+    const { api } = client(() => json(problem, 404, 'application/problem+json'));
+    const error = await api.getEvolution('zzz').catch((e: unknown) => e);
+    expect(error).toBeInstanceOf(ApiError);
+    expect((error as ApiError).status).toBe(404);
+    expect((error as ApiError).problem).toEqual(problem);
+    expect((error as ApiError).message).toBe('Not Found: No evolution "zzz". (GET /api/evolutions/zzz, 404)');
+  });
+
+  it('explains an error response that is not JSON', async () => {
+    const { api } = client(() => new Response('<html>oops</html>', { status: 502, statusText: 'Bad Gateway' }));
+    await expect(api.health()).rejects.toThrow('Bad Gateway (GET /api/health, 502)');
+  });
+
+  it('explains a server it cannot reach', async () => {
+    const { api } = client(() => Promise.reject(new TypeError('Failed to fetch')));
+    await expect(api.listModels()).rejects.toThrow(/Could not reach the server \(GET \/api\/models\): Failed to fetch/);
+  });
+
+  it('explains a success that is not JSON', async () => {
+    const { api } = client(() => new Response('hello', { status: 200 }));
+    await expect(api.health()).rejects.toThrow(/not JSON/);
+  });
+
+  it('wants the geometry with a model', async () => {
+    const { api } = client(() => json({ id: 'human', name: 'Human', vertex_count: 3, created_at: '' }));
+    await expect(api.getModel('human')).rejects.toThrow(/without its geometry/);
+  });
+});
+
+describe('checkEvolution', () => {
+  it('accepts the documented shape, and numeric individual ids', () => {
+    expect(checkEvolution({ ...evolution, shown: [{ ...individual, id: 3 }] }).shown[0]!.id).toBe(3);
+  });
+
+  it.each([
+    [null, 'a body'],
+    [{ ...evolution, id: 1 }, 'an id'],
+    [{ ...evolution, shown: undefined }, 'the individuals shown'],
+    [{ ...evolution, shown: [{ ...individual, glsl: null }] }, 'a glsl for individual 1'],
+    [{ ...evolution, shown: [individual, { ...individual, text: 5 }] }, 'a text for individual 2'],
+  ])('names what is missing in %j', (body, what) => {
+    expect(() => checkEvolution(body)).toThrow(`The server sent an evolution without ${what}`);
+  });
+});

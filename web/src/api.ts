@@ -1,0 +1,170 @@
+// The typed REST client. Every failure becomes an ApiError whose message a person
+// can read on the page: the server's problem+json title and detail when there is one.
+
+/** A node of a genome's expression tree, as the server sends it (s-expression JSON). */
+export type Tree = number | string | [string, ...Tree[]];
+
+export interface Genome {
+  mode: 'uniform' | 'axes' | 'normal';
+  trees: Tree[];
+}
+
+/** One individual shown in the grid. */
+export interface Individual {
+  /** Unique within its evolution (the server may send a string or a number). */
+  id: string | number;
+  genome: Genome;
+  /** Infix text of the equation, for people (shown as text, never as HTML). */
+  text: string;
+  /** GLSL declarations: the sb* uniforms, helpers and sb_displacement(). */
+  glsl: string;
+}
+
+export interface Evolution {
+  id: string;
+  generation: number;
+  params: Record<string, unknown>;
+  shown: Individual[];
+}
+
+export interface ModelSummary {
+  id: string;
+  name: string;
+  vertex_count: number;
+  created_at: string;
+}
+
+export interface Model extends ModelSummary {
+  /** three.js JSON, Object format 4. */
+  model: unknown;
+}
+
+export interface Page<T> {
+  items: T[];
+  total: number;
+  next: string | null;
+}
+
+/** An RFC 9457 problem, as the server sends for every error. */
+export interface Problem {
+  type?: string;
+  title?: string;
+  status?: number;
+  detail?: string;
+}
+
+export class ApiError extends Error {
+  override name = 'ApiError';
+
+  constructor(
+    message: string,
+    /** HTTP status, or 0 when no response came. */
+    readonly status: number,
+    readonly problem: Problem | null = null,
+  ) {
+    super(message);
+  }
+}
+
+type Fetch = (input: string, init?: RequestInit) => Promise<Response>;
+
+export class ApiClient {
+  constructor(
+    private readonly base = '',
+    private readonly fetchImpl: Fetch = (input, init) => fetch(input, init),
+  ) {}
+
+  health(): Promise<{ status: string }> {
+    return this.request('GET', '/api/health');
+  }
+
+  listModels(): Promise<Page<ModelSummary>> {
+    return this.request('GET', '/api/models');
+  }
+
+  async getModel(id: string): Promise<Model> {
+    const model = await this.request<Model>('GET', `/api/models/${encodeURIComponent(id)}`);
+    if (!isObject(model) || !isObject(model.model)) {
+      throw new ApiError(`Model “${id}” came without its geometry`, 200);
+    }
+    return model;
+  }
+
+  async createEvolution(params: Record<string, unknown> = {}): Promise<Evolution> {
+    return checkEvolution(await this.request('POST', '/api/evolutions', { params }));
+  }
+
+  async getEvolution(id: string): Promise<Evolution> {
+    return checkEvolution(await this.request('GET', `/api/evolutions/${encodeURIComponent(id)}`));
+  }
+
+  private async request<T>(method: string, path: string, body?: unknown): Promise<T> {
+    const init: RequestInit = { method, headers: { Accept: 'application/json' } };
+    if (body !== undefined) {
+      init.headers = { ...init.headers, 'Content-Type': 'application/json' };
+      init.body = JSON.stringify(body);
+    }
+    let response: Response;
+    try {
+      response = await this.fetchImpl(this.base + path, init);
+    } catch (error) {
+      throw new ApiError(`Could not reach the server (${method} ${path}): ${messageOf(error)}`, 0);
+    }
+    const text = await response.text();
+    const json = parseJson(text);
+    if (!response.ok) throw errorFor(method, path, response, json);
+    if (json === undefined) {
+      throw new ApiError(`The server answered ${method} ${path} with something that is not JSON`, response.status);
+    }
+    return json as T;
+  }
+}
+
+/** The readable error for a failed response; exported for tests. */
+export function errorFor(method: string, path: string, response: Response, json: unknown): ApiError {
+  const problem = isObject(json) ? (json as Problem) : null;
+  const title = stringOr(problem?.title, response.statusText || `HTTP ${response.status}`);
+  const detail = stringOr(problem?.detail, '');
+  const message = `${title}${detail && detail !== title ? `: ${detail}` : ''} (${method} ${path}, ${response.status})`;
+  return new ApiError(message, response.status, problem);
+}
+
+/** The evolution in `json`, or an ApiError saying what is missing. */
+export function checkEvolution(json: unknown): Evolution {
+  const fail = (what: string): never => {
+    throw new ApiError(`The server sent an evolution without ${what}`, 200);
+  };
+  if (!isObject(json)) return fail('a body');
+  if (typeof json.id !== 'string') fail('an id');
+  if (typeof json.generation !== 'number') fail('a generation');
+  if (!Array.isArray(json.shown)) return fail('the individuals shown');
+  json.shown.forEach((individual: unknown, i: number) => {
+    if (!isObject(individual)) return fail(`individual ${i + 1}`);
+    if (typeof individual.id !== 'string' && typeof individual.id !== 'number') fail(`an id for individual ${i + 1}`);
+    for (const field of ['text', 'glsl'] as const) {
+      if (typeof individual[field] !== 'string') fail(`a ${field} for individual ${i + 1}`);
+    }
+  });
+  return { ...json, params: isObject(json.params) ? json.params : {} } as unknown as Evolution;
+}
+
+function parseJson(text: string): unknown {
+  if (text === '') return undefined;
+  try {
+    return JSON.parse(text) as unknown;
+  } catch {
+    return undefined;
+  }
+}
+
+function isObject(value: unknown): value is Record<string, unknown> {
+  return typeof value === 'object' && value !== null && !Array.isArray(value);
+}
+
+function stringOr(value: unknown, fallback: string): string {
+  return typeof value === 'string' && value !== '' ? value : fallback;
+}
+
+function messageOf(error: unknown): string {
+  return error instanceof Error ? error.message : String(error);
+}

@@ -1,0 +1,71 @@
+// One set of controls for all nine cells: OrbitControls move a master camera, and
+// each cell's camera copies its pose before that cell is drawn.
+import { MathUtils, PerspectiveCamera, Vector3 } from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { MODEL_EXTENT } from './models';
+
+/** Vertical field of view, in degrees, of a cell at least as wide as it is tall. */
+export const FIELD_OF_VIEW = 35;
+
+/**
+ * Radius of the sphere each cell frames: the model's half extent plus room for
+ * the displacement, which the shader clamps.
+ */
+export const FRAMED_RADIUS = MODEL_EXTENT * 0.62;
+
+/**
+ * The vertical field of view that keeps `fov` degrees across the narrower side of
+ * a cell of `aspect` (width / height), so a tall cell does not crop the model.
+ */
+export function fitVerticalFov(fov: number, aspect: number): number {
+  if (aspect >= 1) return fov;
+  const half = Math.tan(MathUtils.degToRad(fov) / 2) / aspect;
+  return MathUtils.radToDeg(2 * Math.atan(half));
+}
+
+/** Distance at which a sphere of `radius` fills a view of `fov` degrees. */
+export function framingDistance(radius: number, fov: number): number {
+  return radius / Math.sin(MathUtils.degToRad(fov) / 2);
+}
+
+export class CameraRig {
+  readonly master = new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000);
+  readonly cameras: PerspectiveCamera[];
+  readonly controls: OrbitControls;
+
+  constructor(element: HTMLElement, count: number) {
+    this.cameras = Array.from({ length: count }, () => new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000));
+    const distance = framingDistance(FRAMED_RADIUS, FIELD_OF_VIEW);
+    // Slightly above and to the side, so the first view shows depth.
+    this.master.position.copy(new Vector3(0.25, 0.2, 1).normalize().multiplyScalar(distance));
+    this.controls = new OrbitControls(this.master, element);
+    this.controls.target.set(0, 0, 0);
+    this.controls.enableDamping = false;
+    this.controls.minDistance = distance * 0.25;
+    this.controls.maxDistance = distance * 4;
+    this.controls.listenToKeyEvents(window);
+    this.controls.update();
+  }
+
+  /** Listen for any change of the shared view. */
+  onChange(listener: () => void): void {
+    this.controls.addEventListener('change', listener);
+  }
+
+  /** Copy the master pose to cell `index`'s camera, fitted to a cell of `aspect`. */
+  cameraFor(index: number, aspect: number): PerspectiveCamera {
+    const camera = this.cameras[index];
+    if (camera === undefined) throw new RangeError(`No camera for cell ${index}`);
+    camera.position.copy(this.master.position);
+    camera.quaternion.copy(this.master.quaternion);
+    camera.aspect = aspect;
+    camera.fov = fitVerticalFov(FIELD_OF_VIEW, aspect);
+    camera.updateProjectionMatrix();
+    camera.updateMatrixWorld();
+    return camera;
+  }
+
+  dispose(): void {
+    this.controls.dispose();
+  }
+}

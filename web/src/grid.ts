@@ -1,0 +1,181 @@
+// The grid: one WebGLRenderer on one canvas, nine scissored viewports (after three's
+// webgl_multiple_elements example), nine meshes sharing one BufferGeometry.
+import {
+  Color,
+  DirectionalLight,
+  HemisphereLight,
+  Mesh,
+  Scene,
+  Vector3,
+  WebGLRenderer,
+} from 'three';
+import type { BufferGeometry, Material } from 'three';
+import type { Individual } from './api';
+import { CameraRig } from './cameras';
+import { CELL_COUNT, layoutCells, toGlRect } from './layout';
+import type { Rect } from './layout';
+import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
+import { CellOverlays } from './ui/cellOverlays';
+
+export const BACKGROUND = new Color(0x3b3f45);
+const GAP_COLOUR = new Color(0x1e2023);
+const GAP = 2;
+// The key light sits above and to the left of the viewer, in camera space.
+const KEY_LIGHT_OFFSET = new Vector3(-0.6, 0.8, 0.4);
+
+export interface GridInfo {
+  programs: number;
+  geometries: number;
+}
+
+export class Grid {
+  readonly canvas: HTMLCanvasElement;
+  readonly renderer: WebGLRenderer;
+  readonly uniforms = createDisplacementUniforms();
+  readonly rig: CameraRig;
+  private readonly scene = new Scene();
+  private readonly keyLight = new DirectionalLight(0xffffff, 2.2);
+  private readonly meshes: Mesh[] = [];
+  private readonly overlays: CellOverlays;
+  private individuals: Individual[] = [];
+  /** Compile outcome per program key: null when it compiled, else the message. */
+  private readonly programErrors = new Map<string, string | null>();
+  private compilingKey: string | null = null;
+  private rects: Rect[] = [];
+  private width = 0;
+  private height = 0;
+
+  constructor(canvas: HTMLCanvasElement, overlayRoot: HTMLElement) {
+    this.canvas = canvas;
+    this.renderer = new WebGLRenderer({ canvas, antialias: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.debug.onShaderError = (gl, _program, vertexShader, fragmentShader) => {
+      const log = [gl.getShaderInfoLog(vertexShader), gl.getShaderInfoLog(fragmentShader)].join('\n');
+      if (this.compilingKey !== null) this.programErrors.set(this.compilingKey, shaderMessage(log));
+    };
+    this.rig = new CameraRig(canvas, CELL_COUNT);
+    this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
+    this.scene.add(new HemisphereLight(0xf4f1ea, 0x3a3530, 1.1));
+    this.scene.add(this.keyLight);
+    this.resizeIfNeeded();
+  }
+
+  /** Show `geometry` (normalised) in every cell; the nine meshes share it. */
+  setGeometry(geometry: BufferGeometry): void {
+    const previous = this.meshes[0]?.geometry;
+    if (this.meshes.length === 0) {
+      for (let i = 0; i < CELL_COUNT; i++) {
+        const mesh = new Mesh(geometry);
+        // The displacement moves vertices past the bounding sphere; never cull.
+        mesh.frustumCulled = false;
+        mesh.visible = false;
+        this.meshes.push(mesh);
+        this.scene.add(mesh);
+      }
+    } else {
+      for (const mesh of this.meshes) mesh.geometry = geometry;
+    }
+    if (previous !== undefined && previous !== geometry) previous.dispose();
+  }
+
+  /** Show these individuals, one per cell; disposes the materials they replace. */
+  setIndividuals(individuals: Individual[]): void {
+    if (this.meshes.length === 0) throw new Error('Grid.setGeometry must come before setIndividuals');
+    const old = this.meshes.map((mesh) => mesh.material as Material);
+    this.individuals = individuals.slice(0, CELL_COUNT);
+    this.meshes.forEach((mesh, i) => {
+      const individual = this.individuals[i];
+      mesh.material = individual ? createDisplacementMaterial(individual.glsl, this.uniforms) : [];
+      this.overlays.showCaption(i, individual?.text ?? null);
+    });
+    this.compileCells();
+    for (const material of old) if (!Array.isArray(material)) material.dispose();
+  }
+
+  /** Draw all nine cells now. */
+  render(): void {
+    this.resizeIfNeeded();
+    const renderer = this.renderer;
+    renderer.setScissorTest(false);
+    renderer.setClearColor(GAP_COLOUR);
+    renderer.clear();
+    renderer.setScissorTest(true);
+    renderer.setClearColor(BACKGROUND);
+    this.rig.master.updateMatrixWorld();
+    this.keyLight.position.copy(this.rig.master.localToWorld(KEY_LIGHT_OFFSET.clone().multiplyScalar(20)));
+    this.rects.forEach((rect, i) => {
+      const gl = toGlRect(rect, this.height);
+      renderer.setViewport(gl.x, gl.y, gl.w, gl.h);
+      renderer.setScissor(gl.x, gl.y, gl.w, gl.h);
+      this.meshes.forEach((mesh, j) => (mesh.visible = j === i && this.drawable(j)));
+      renderer.render(this.scene, this.rig.cameraFor(i, rect.w / Math.max(1, rect.h)));
+    });
+  }
+
+  /** Each cell's rectangle in CSS pixels from the canvas's top-left. */
+  cells(): Rect[] {
+    return this.rects.map((rect) => ({ ...rect }));
+  }
+
+  /** The clear colour of a cell, as sRGB bytes. */
+  background(): [number, number, number] {
+    const hex = BACKGROUND.getHex();
+    return [(hex >> 16) & 255, (hex >> 8) & 255, hex & 255];
+  }
+
+  info(): GridInfo {
+    return {
+      programs: this.renderer.info.programs?.length ?? 0,
+      geometries: this.renderer.info.memory.geometries,
+    };
+  }
+
+  /** Compile each cell's program before it is drawn, so a broken one never is. */
+  private compileCells(): void {
+    const camera = this.rig.cameraFor(0, 1);
+    this.meshes.forEach((mesh, i) => {
+      const individual = this.individuals[i];
+      if (individual === undefined) return this.overlays.showError(i, null);
+      const key = programKey(individual.glsl);
+      if (!this.programErrors.has(key)) {
+        this.compilingKey = key;
+        try {
+          this.renderer.compile(mesh, camera, this.scene);
+          if (!this.programErrors.has(key)) this.programErrors.set(key, null);
+        } catch (error) {
+          this.programErrors.set(key, error instanceof Error ? error.message : String(error));
+        } finally {
+          this.compilingKey = null;
+        }
+      }
+      const message = this.programErrors.get(key) ?? null;
+      this.overlays.showError(i, message === null ? null : `This shader did not compile: ${message}`);
+    });
+  }
+
+  private drawable(index: number): boolean {
+    const individual = this.individuals[index];
+    return individual !== undefined && this.programErrors.get(programKey(individual.glsl)) === null;
+  }
+
+  private resizeIfNeeded(): void {
+    const width = this.canvas.clientWidth;
+    const height = this.canvas.clientHeight;
+    if (width === this.width && height === this.height) return;
+    this.width = width;
+    this.height = height;
+    this.renderer.setSize(width, height, false);
+    this.rects = layoutCells(width, height, GAP);
+    this.overlays.place(this.rects);
+  }
+}
+
+/** The first error lines of a shader info log, without ANGLE's line prefixes. */
+export function shaderMessage(log: string): string {
+  const lines = log
+    .split('\n')
+    .map((line) => line.trim())
+    .filter((line) => line !== '')
+    .map((line) => line.replace(/^ERROR:\s*\d+:\d+:\s*/, ''));
+  return lines.slice(0, 2).join('; ') || 'unknown error';
+}
