@@ -1,0 +1,58 @@
+"""The Flask application factory: one blueprint per resource, errors as problem+json."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from flask import Flask, send_from_directory
+
+from ..storage.db import Database, default_url
+from ..storage.migrate import upgrade
+from . import evolutions, meta, models, perturbations
+from .problems import Problem, register_error_handlers
+from .security import register_security_headers
+
+STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+MAX_BODY_BYTES = 50 * 1024 * 1024 + 64 * 1024  # a 50 MB model plus its envelope
+
+
+def create_app(test_config: dict[str, Any] | None = None) -> Flask:
+    """Make the app; ``test_config`` lays settings over the defaults.
+
+    Settings: DATABASE_URL (default SHAPEBREEDER_DATABASE_URL or a SQLite file under
+    ./instance), MIGRATE (run Alembic upgrades at start, default True).
+    """
+    app = Flask(__name__, static_folder=None)
+    app.config.update(DATABASE_URL=default_url(), MIGRATE=True, MAX_CONTENT_LENGTH=MAX_BODY_BYTES, JSON_SORT_KEYS=False)
+    if test_config:
+        app.config.update(test_config)
+    database = Database(app.config["DATABASE_URL"])
+    if app.config["MIGRATE"]:
+        upgrade(database)
+    app.extensions["shapebreeder.database"] = database
+
+    for blueprint in (meta.bp, evolutions.bp, perturbations.bp, models.bp):
+        app.register_blueprint(blueprint, url_prefix="/api")
+    register_error_handlers(app)
+    register_security_headers(app)
+
+    @app.route("/api/<path:_anything>", methods=["GET", "POST", "PUT", "PATCH", "DELETE"])
+    def _unknown_api(_anything):
+        raise Problem(404, "Not Found", "no such API endpoint")
+
+    @app.get("/")
+    def index():
+        if not (STATIC_DIR / "index.html").is_file():
+            raise Problem(404, "Not Found", "the front end is not built: run `make build`")
+        response = send_from_directory(STATIC_DIR, "index.html")
+        response.headers["Cache-Control"] = "no-cache"
+        return response
+
+    @app.get("/assets/<path:name>")
+    def assets(name: str):
+        response = send_from_directory(STATIC_DIR / "assets", name)
+        response.headers["Cache-Control"] = "public, max-age=31536000, immutable"
+        return response
+
+    return app

@@ -1,0 +1,36 @@
+"""Per-app services reached from views: the database and parsed model meshes."""
+
+from __future__ import annotations
+
+import json
+from collections import OrderedDict
+
+from flask import current_app
+
+from ..meshes import Mesh, normalise, parse_model, subsample
+from ..storage import models as model_store
+from ..storage.db import Database
+
+MESH_CACHE_SIZE = 8
+
+
+def database() -> Database:
+    return current_app.extensions["shapebreeder.database"]
+
+
+def model_mesh(model_id: str) -> Mesh:
+    """The model's normalised vertices (at most 10,000), for fitness and normals.
+
+    Stored models never change (they are only deleted), so a small per-process cache
+    of their parsed form holds nothing that could go stale.
+    """
+    cache: OrderedDict[str, Mesh] = current_app.extensions.setdefault("shapebreeder.meshes", OrderedDict())
+    mesh = cache.get(model_id)
+    if mesh is None:
+        row = model_store.get(database(), model_id)
+        mesh = subsample(normalise(parse_model(json.loads(row.geometry))))
+        cache[model_id] = mesh
+        while len(cache) > MESH_CACHE_SIZE:
+            cache.popitem(last=False)
+    cache.move_to_end(model_id)
+    return mesh

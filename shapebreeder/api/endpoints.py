@@ -1,0 +1,161 @@
+"""Declaring endpoints once: body/query parsing with pydantic, and the OpenAPI document.
+
+``@endpoint(...)`` parses and validates the JSON body (415 for another content type,
+400 for text that is not JSON, 422 naming the field) and the query string, calls the
+view with them, and shapes its return value with the response model.  The same
+declarations generate /api/openapi.json, so the document cannot drift from the code.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import re
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from flask import Blueprint, Response, request
+from pydantic import BaseModel
+
+from .problems import Problem
+
+JSON_TYPE = "application/json"
+
+
+@dataclass
+class EndpointSpec:
+    method: str
+    rule: str
+    summary: str
+    body: type[BaseModel] | None
+    query: type[BaseModel] | None
+    response: type[BaseModel] | None
+    status: int
+    errors: tuple[int, ...]
+    content_type: str = JSON_TYPE
+
+
+REGISTRY: list[EndpointSpec] = []
+
+
+def read_json_body() -> Any:
+    """The request's JSON body, or a Problem (415 wrong type, 400 not JSON)."""
+    if request.mimetype != JSON_TYPE:
+        raise Problem(415, "Unsupported Media Type", f"send the body as {JSON_TYPE}")
+    raw = request.get_data(cache=False)
+    try:
+        return json.loads(raw)
+    except RecursionError:
+        raise Problem(400, "Bad Request", "JSON is nested too deeply") from None
+    except (ValueError, UnicodeDecodeError) as error:
+        raise Problem(400, "Bad Request", f"body is not valid JSON: {str(error)[:120]}") from None
+
+
+def endpoint(
+    blueprint: Blueprint,
+    method: str,
+    rule: str,
+    summary: str,
+    body: type[BaseModel] | None = None,
+    query: type[BaseModel] | None = None,
+    response: type[BaseModel] | None = None,
+    status: int = 200,
+    errors: tuple[int, ...] = (),
+    content_type: str = JSON_TYPE,
+) -> Callable:
+    spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type)
+    REGISTRY.append(spec)
+
+    def decorate(view: Callable) -> Callable:
+        @functools.wraps(view)
+        def wrapper(**path):
+            kwargs: dict[str, Any] = dict(path)
+            if body is not None:
+                kwargs["body"] = body.model_validate(read_json_body())
+            if query is not None:
+                kwargs["query"] = query.model_validate(request.args.to_dict())
+            result = view(**kwargs)
+            if isinstance(result, Response):
+                return result
+            if isinstance(result, BaseModel):
+                payload = result.model_dump(mode="json")
+                return Response(json.dumps(payload, separators=(",", ":")), status=status, mimetype=JSON_TYPE)
+            return result
+
+        blueprint.add_url_rule(rule, view_func=wrapper, methods=[method])
+        return wrapper
+
+    return decorate
+
+
+_PATH_PARAM = re.compile(r"<(?:(\w+):)?(\w+)>")
+_ERROR_TITLES = {
+    400: "Bad request",
+    404: "Not found",
+    409: "Conflict",
+    413: "Too large",
+    415: "Wrong content type",
+    422: "Invalid input",
+    429: "Too many requests",
+}
+
+
+def openapi_document(prefix: str = "") -> dict:
+    """OpenAPI 3.1 from the registered endpoints and their pydantic models."""
+    schemas: dict[str, Any] = {
+        "Problem": {
+            "type": "object",
+            "required": ["type", "title", "status", "detail"],
+            "properties": {
+                "type": {"type": "string"},
+                "title": {"type": "string"},
+                "status": {"type": "integer"},
+                "detail": {"type": "string"},
+            },
+        }
+    }
+
+    def ref(model: type[BaseModel], mode: str) -> dict:
+        schema = model.model_json_schema(ref_template="#/components/schemas/{model}", mode=mode)
+        schemas.update(schema.pop("$defs", {}))
+        schemas[model.__name__] = schema
+        return {"$ref": f"#/components/schemas/{model.__name__}"}
+
+    paths: dict[str, dict] = {}
+    for spec in REGISTRY:
+        path = prefix + _PATH_PARAM.sub(lambda m: "{" + m.group(2) + "}", spec.rule)
+        operation: dict[str, Any] = {"summary": spec.summary, "responses": {}}
+        parameters = [
+            {
+                "name": m.group(2),
+                "in": "path",
+                "required": True,
+                "schema": {"type": "integer" if m.group(1) == "int" else "string"},
+            }
+            for m in _PATH_PARAM.finditer(spec.rule)
+        ]
+        if spec.query is not None:
+            query_schema = spec.query.model_json_schema()
+            for name, prop in query_schema.get("properties", {}).items():
+                parameters.append(
+                    {"name": name, "in": "query", "required": name in query_schema.get("required", []), "schema": prop}
+                )
+        if parameters:
+            operation["parameters"] = parameters
+        if spec.body is not None:
+            operation["requestBody"] = {"required": True, "content": {JSON_TYPE: {"schema": ref(spec.body, "validation")}}}
+        if spec.response is not None:
+            content = {spec.content_type: {"schema": ref(spec.response, "serialization")}}
+        else:
+            content = {spec.content_type: {"schema": {}}}
+        operation["responses"][str(spec.status)] = {"description": "OK", "content": content}
+        problem = {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
+        for code in sorted(set(spec.errors) | ({415, 400, 413, 422} if spec.body else set())):
+            operation["responses"][str(code)] = {"description": _ERROR_TITLES.get(code, "Error"), "content": problem}
+        paths.setdefault(path, {})[spec.method.lower()] = operation
+    return {
+        "openapi": "3.1.0",
+        "info": {"title": "shapebreeder", "version": "1"},
+        "paths": paths,
+        "components": {"schemas": schemas},
+    }

@@ -1,0 +1,144 @@
+"""Evolutions: start, read, step, seed, history, branch."""
+
+from __future__ import annotations
+
+from datetime import timezone
+
+from flask import Blueprint
+
+from .. import evolution as engine
+from ..expr import glsl
+from ..expr.tree import Genome, genome_text, validate_genome
+from ..storage import evolutions as store
+from ..storage import models as model_store
+from ..storage import perturbations as gallery
+from ..storage.samples import DEFAULT_MODEL_ID
+from ..storage.tokens import new_id
+from .context import database, model_mesh
+from .endpoints import endpoint
+from .problems import Problem
+from .schemas import (
+    BranchIn,
+    CreateEvolutionIn,
+    EvolutionOut,
+    GenerationOut,
+    IndividualOut,
+    SeedIn,
+    StepIn,
+)
+
+bp = Blueprint("evolutions", __name__)
+
+# A step costs about population x generations individual evaluations; past this a
+# request would hold a worker for minutes, so it is refused with a clear message.
+MAX_WORK_PER_REQUEST = 200_000
+
+
+def individual_json(ind) -> dict:
+    return {"id": ind.id, "genome": ind.genome.to_json()}
+
+
+def individual_out(raw: dict) -> IndividualOut:
+    genome = validate_genome(raw["genome"])
+    return IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome))
+
+
+def _utc(value):
+    return value.replace(tzinfo=timezone.utc) if value.tzinfo is None else value
+
+
+def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
+    return EvolutionOut(
+        id=record.id, generation=record.generation, version=record.version, params=record.params,
+        model_id=record.model_id, branched_from=record.branched_from,
+        shown=[individual_out(raw) for raw in record.shown],
+        created_at=_utc(record.created_at), updated_at=_utc(record.updated_at),
+    )
+
+
+def _mesh_for(params: dict, model_id: str | None):
+    needs_model = params.get("fitness") == "model" or params.get("mode") == "normal"
+    return model_mesh(model_id or DEFAULT_MODEL_ID) if needs_model else None
+
+
+def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
+    if perturbation_id is not None:
+        return validate_genome(gallery.get(database(), perturbation_id).genome)
+    if genome_in is not None:
+        return validate_genome(genome_in.model_dump())
+    return None
+
+
+@endpoint(bp, "POST", "/evolutions", "Start an evolution (generation 0, nine shown)",
+          body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,))
+def create(body: CreateEvolutionIn):
+    raw_params = dict(body.params)
+    model_id = raw_params.pop("model_id", None) or DEFAULT_MODEL_ID
+    if not isinstance(model_id, str):
+        raise Problem(422, "Invalid evolution parameters", "params.model_id must be a model id")
+    params = engine.Params.from_json(raw_params)
+    model_store.get(database(), model_id)  # 404 for an unknown model, before any work
+    seed = _seed_genome(body.seed_perturbation_id, body.seed_genome)
+    mesh = _mesh_for(params.to_json(), model_id)
+    state = engine.start(params, model=mesh)
+    if seed is not None:
+        state = engine.seed(state, seed)
+    stored_params = {**params.to_json(), "model_id": model_id}
+    record = store.create(database(), new_id(), stored_params, model_id, state.generation,
+                          [individual_json(i) for i in state.shown], state.to_json())
+    return evolution_out(record)
+
+
+@endpoint(bp, "GET", "/evolutions/<evolution_id>", "The evolution at its current generation",
+          response=EvolutionOut, errors=(404,))
+def read(evolution_id: str):
+    return evolution_out(store.load(database(), evolution_id))
+
+
+@endpoint(bp, "POST", "/evolutions/<evolution_id>/steps", "Breed the next generation(s) from the picks",
+          body=StepIn, response=EvolutionOut, errors=(404, 409))
+def step(evolution_id: str, body: StepIn):
+    record = store.load(database(), evolution_id)
+    if body.expected_version is not None and body.expected_version != record.version:
+        raise Problem(409, "Conflict", f"the evolution is at version {record.version}, not {body.expected_version}")
+    population = int(record.params.get("population", 100))
+    if population * body.generations > MAX_WORK_PER_REQUEST:
+        raise Problem(422, "Too much work for one request",
+                      f"generations × population must be at most {MAX_WORK_PER_REQUEST:,}; "
+                      f"ask for at most {max(1, MAX_WORK_PER_REQUEST // population)} generations")
+    state = engine.State.from_json(record.state)
+    mesh = _mesh_for(record.params, record.model_id)
+    new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh)
+    shown = [individual_json(i) for i in new_state.shown]
+    store.advance(database(), evolution_id, record.version, record.generation,
+                            new_state.generation, shown, list(body.picks), new_state.to_json())
+    return evolution_out(store.load(database(), evolution_id))
+
+
+@endpoint(bp, "POST", "/evolutions/<evolution_id>/seeds", "Put a perturbation or genome into the population",
+          body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409))
+def add_seed(evolution_id: str, body: SeedIn):
+    record = store.load(database(), evolution_id)
+    genome = _seed_genome(body.perturbation_id, body.genome)
+    state = engine.seed(engine.State.from_json(record.state), genome)
+    shown = [individual_json(i) for i in state.shown]
+    store.replace_current(database(), evolution_id, record.version, record.generation, shown, state.to_json())
+    return evolution_out(store.load(database(), evolution_id))
+
+
+@endpoint(bp, "GET", "/evolutions/<evolution_id>/generations/<int:number>", "One generation of the history",
+          response=GenerationOut, errors=(404,))
+def generation(evolution_id: str, number: int):
+    row = store.load_generation(database(), evolution_id, number)
+    return GenerationOut(evolution_id=evolution_id, number=number, shown=[individual_out(r) for r in row.shown],
+                         picks=row.picks, created_at=_utc(row.created_at))
+
+
+@endpoint(bp, "POST", "/evolutions/<evolution_id>/branches", "A new evolution going on from an earlier generation",
+          body=BranchIn, response=EvolutionOut, status=201, errors=(404,))
+def branch(evolution_id: str, body: BranchIn):
+    source = store.load(database(), evolution_id)
+    row = store.load_generation(database(), evolution_id, body.generation)
+    record = store.create(database(), new_id(), source.params, source.model_id, row.number, row.shown, row.state,
+                          branched_from=evolution_id)
+    return evolution_out(record)

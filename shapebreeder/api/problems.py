@@ -1,0 +1,92 @@
+"""The one place that shapes every error response: application/problem+json."""
+
+from __future__ import annotations
+
+from flask import Flask, Response, json
+from pydantic import ValidationError
+from werkzeug.exceptions import HTTPException
+
+from ..evolution import EvolutionError, InvalidParams, InvalidPick
+from ..expr import ExprError
+from ..meshes import InvalidModel
+from ..storage.errors import Conflict, NotFound
+from ..storage.pages import BadCursor
+
+PROBLEM_TYPE = "application/problem+json"
+
+
+class Problem(Exception):
+    """An HTTP error raised by a view: status, short title, human-readable detail."""
+
+    def __init__(self, status: int, title: str, detail: str, **extra):
+        super().__init__(detail)
+        self.status = status
+        self.title = title
+        self.detail = detail
+        self.extra = extra
+
+
+def problem_response(status: int, title: str, detail: str, **extra) -> Response:
+    body = {"type": "about:blank", "title": title, "status": status, "detail": detail, **extra}
+    return Response(json.dumps(body), status=status, mimetype=PROBLEM_TYPE)
+
+
+def _field_errors(error: ValidationError) -> list[dict]:
+    return [
+        {"field": ".".join(str(part) for part in item["loc"]) or "(body)", "message": item["msg"]}
+        for item in error.errors(include_url=False, include_input=False)
+    ]
+
+
+def register_error_handlers(app: Flask) -> None:
+    @app.errorhandler(Problem)
+    def _problem(error: Problem):
+        return problem_response(error.status, error.title, error.detail, **error.extra)
+
+    @app.errorhandler(ValidationError)
+    def _validation(error: ValidationError):
+        errors = _field_errors(error)
+        detail = "; ".join(f"{e['field']}: {e['message']}" for e in errors[:5])
+        return problem_response(422, "Invalid request body", detail, errors=errors)
+
+    @app.errorhandler(ExprError)
+    def _expr(error: ExprError):
+        return problem_response(422, "Invalid expression", str(error))
+
+    @app.errorhandler(InvalidModel)
+    def _model(error: InvalidModel):
+        status = 413 if "more than" in str(error) else 422
+        return problem_response(status, "Invalid model", str(error))
+
+    @app.errorhandler(InvalidParams)
+    def _params(error: InvalidParams):
+        return problem_response(422, "Invalid evolution parameters", str(error))
+
+    @app.errorhandler(InvalidPick)
+    def _pick(error: InvalidPick):
+        return problem_response(422, "Invalid pick", str(error))
+
+    @app.errorhandler(EvolutionError)
+    def _evolution(error: EvolutionError):
+        return problem_response(422, "Evolution error", str(error))
+
+    @app.errorhandler(NotFound)
+    def _not_found(error: NotFound):
+        return problem_response(404, "Not Found", str(error))
+
+    @app.errorhandler(Conflict)
+    def _conflict(error: Conflict):
+        return problem_response(409, "Conflict", str(error))
+
+    @app.errorhandler(BadCursor)
+    def _cursor(error: BadCursor):
+        return problem_response(400, "Bad Request", str(error))
+
+    @app.errorhandler(HTTPException)
+    def _http(error: HTTPException):
+        return problem_response(error.code or 500, error.name, error.description or error.name)
+
+    @app.errorhandler(Exception)
+    def _unexpected(error: Exception):
+        app.logger.exception("unhandled error")
+        return problem_response(500, "Internal Server Error", "The server failed; this is a bug.")

@@ -1,0 +1,187 @@
+"""Models as three.js JSON: validation, vertex extraction and normalisation.
+
+Accepts three.js JSON Object format 4 (``Mesh.toJSON()``, the paper's format) and a
+bare BufferGeometry JSON.  Every geometry's position, optional normal and optional
+index are checked: numbers, finite, index in range, within the limits.  Knows
+nothing of HTTP or the database.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+MAX_VERTICES = 500_000
+MAX_GEOMETRIES = 64
+NORMALISED_EXTENT = 10.0  # largest bounding-box extent after normalisation
+
+_FLOAT_TYPES = {"Float32Array", "Float64Array"}
+_INDEX_TYPES = {"Uint16Array", "Uint32Array", "Uint8Array"}
+
+
+class InvalidModel(ValueError):
+    """A model that is not usable three.js JSON; the message names the problem."""
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Vertices (N, 3), optional normals (N, 3) and triangle indices (M, 3), all geometries merged."""
+
+    vertices: np.ndarray
+    normals: np.ndarray | None
+    faces: np.ndarray
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.vertices.shape[0])
+
+
+def _numbers(raw: Any, where: str, integer: bool = False) -> np.ndarray:
+    if not isinstance(raw, list):
+        raise InvalidModel(f"{where}: 'array' must be a list of numbers")
+    if not raw:
+        return np.zeros(0, dtype=np.int64 if integer else np.float64)
+    if any(isinstance(v, list) for v in raw[:1]):
+        raise InvalidModel(f"{where}: 'array' must be a flat list of numbers")
+    try:
+        array = np.array(raw)
+    except (ValueError, TypeError, OverflowError):
+        raise InvalidModel(f"{where}: 'array' must be a flat list of numbers") from None
+    if array.ndim != 1 or array.dtype.kind not in "iuf":
+        raise InvalidModel(f"{where}: 'array' must be a flat list of numbers")
+    if integer:
+        if array.dtype.kind == "f":
+            if not np.all(np.isfinite(array)) or np.any(array != np.floor(array)):
+                raise InvalidModel(f"{where}: indices must be whole numbers")
+        return array.astype(np.int64)
+    array = array.astype(np.float64)
+    if not np.all(np.isfinite(array)):
+        raise InvalidModel(f"{where}: positions must be finite numbers (found NaN or infinity)")
+    return array
+
+
+def _attribute(attributes: dict, name: str, where: str, required: bool) -> np.ndarray | None:
+    raw = attributes.get(name)
+    if raw is None:
+        if required:
+            raise InvalidModel(f"{where}: missing attribute '{name}'")
+        return None
+    if not isinstance(raw, dict):
+        raise InvalidModel(f"{where}.{name}: must be an object with itemSize, type and array")
+    if raw.get("itemSize") != 3:
+        raise InvalidModel(f"{where}.{name}: itemSize must be 3")
+    if raw.get("type", "Float32Array") not in _FLOAT_TYPES:
+        raise InvalidModel(f"{where}.{name}: type must be Float32Array")
+    array = raw.get("array")
+    if isinstance(array, list) and len(array) > 3 * MAX_VERTICES:
+        raise InvalidModel(f"model has more than {MAX_VERTICES:,} vertices")
+    values = _numbers(array, f"{where}.{name}")
+    if values.size % 3:
+        raise InvalidModel(f"{where}.{name}: array length must be a multiple of 3")
+    return values.reshape(-1, 3)
+
+
+def _geometry(raw: Any, where: str, budget: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    if not isinstance(raw, dict):
+        raise InvalidModel(f"{where}: must be an object")
+    if raw.get("type", "BufferGeometry") != "BufferGeometry":
+        raise InvalidModel(f"{where}: only BufferGeometry is supported, not {str(raw.get('type'))[:40]!r}")
+    data = raw.get("data")
+    if not isinstance(data, dict) or not isinstance(data.get("attributes"), dict):
+        raise InvalidModel(f"{where}: missing data.attributes")
+    attributes = data["attributes"]
+    vertices = _attribute(attributes, "position", f"{where}.attributes", required=True)
+    assert vertices is not None
+    if vertices.shape[0] > budget:
+        raise InvalidModel(f"model has more than {MAX_VERTICES:,} vertices")
+    if vertices.shape[0] == 0:
+        raise InvalidModel(f"{where}: position has no vertices")
+    normals = _attribute(attributes, "normal", f"{where}.attributes", required=False)
+    if normals is not None and normals.shape != vertices.shape:
+        raise InvalidModel(f"{where}.attributes.normal: must have as many items as position")
+    index = data.get("index")
+    if index is None:
+        if vertices.shape[0] % 3:
+            raise InvalidModel(f"{where}: a geometry without index needs a multiple of 3 vertices")
+        faces = np.arange(vertices.shape[0], dtype=np.int64).reshape(-1, 3)
+    else:
+        if not isinstance(index, dict):
+            raise InvalidModel(f"{where}.index: must be an object with type and array")
+        if index.get("type", "Uint32Array") not in _INDEX_TYPES:
+            raise InvalidModel(f"{where}.index: type must be Uint16Array or Uint32Array")
+        array = index.get("array")
+        if isinstance(array, list) and len(array) > 6 * MAX_VERTICES:
+            raise InvalidModel(f"{where}.index: more than {6 * MAX_VERTICES:,} indices")
+        flat = _numbers(array, f"{where}.index", integer=True)
+        if flat.size % 3:
+            raise InvalidModel(f"{where}.index: length must be a multiple of 3 (triangles)")
+        if flat.size and (flat.min() < 0 or flat.max() >= vertices.shape[0]):
+            raise InvalidModel(f"{where}.index: indices out of range 0..{vertices.shape[0] - 1}")
+        faces = flat.reshape(-1, 3)
+    return vertices, normals, faces
+
+
+def parse_model(raw: Any) -> Mesh:
+    """Validate three.js JSON (Object format 4 or a BufferGeometry) and merge its geometries."""
+    if not isinstance(raw, dict):
+        raise InvalidModel("model must be a three.js JSON object")
+    if "geometries" in raw:
+        geometries = raw["geometries"]
+        if not isinstance(geometries, list) or not geometries:
+            raise InvalidModel("'geometries' must be a non-empty list")
+        if len(geometries) > MAX_GEOMETRIES:
+            raise InvalidModel(f"more than {MAX_GEOMETRIES} geometries")
+        where = "geometries[{}]"
+    elif "data" in raw:
+        geometries = [raw]
+        where = "geometry"
+    else:
+        raise InvalidModel("not three.js JSON: expected 'geometries' (Object format 4) or 'data' (BufferGeometry)")
+    parts = []
+    budget = MAX_VERTICES
+    for index, geometry in enumerate(geometries):
+        part = _geometry(geometry, where.format(index), budget)
+        budget -= part[0].shape[0]
+        parts.append(part)
+    offsets = np.cumsum([0] + [p[0].shape[0] for p in parts[:-1]])
+    vertices = np.concatenate([p[0] for p in parts])
+    faces = np.concatenate([p[2] + offset for p, offset in zip(parts, offsets)])
+    normals = None
+    if all(p[1] is not None for p in parts):
+        normals = np.concatenate([p[1] for p in parts])  # type: ignore[misc]
+    return Mesh(vertices, normals, faces)
+
+
+def normalise(mesh: Mesh) -> Mesh:
+    """Centre the bounding box at the origin and scale its largest extent to 10.
+
+    The web client does the same on load, so x, y, z mean the same in both.
+    """
+    low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    extent = float((high - low).max())
+    scale = NORMALISED_EXTENT / extent if extent > 0 else 1.0
+    vertices = (mesh.vertices - (low + high) / 2) * scale
+    normals = mesh.normals if mesh.normals is not None else vertex_normals(vertices, mesh.faces)
+    return Mesh(vertices, normals, mesh.faces)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals (unit length; zero where a vertex has no face)."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    face_normals = np.cross(b - a, c - a)
+    normals = np.zeros_like(vertices)
+    for i in range(3):
+        np.add.at(normals, faces[:, i], face_normals)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def subsample(mesh: Mesh, limit: int = 10_000) -> Mesh:
+    """At most ``limit`` vertices, chosen evenly (deterministic), for fitness."""
+    if mesh.vertex_count <= limit:
+        return mesh
+    chosen = np.linspace(0, mesh.vertex_count - 1, limit).round().astype(np.int64)
+    normals = mesh.normals[chosen] if mesh.normals is not None else None
+    return Mesh(mesh.vertices[chosen], normals, np.zeros((0, 3), dtype=np.int64))

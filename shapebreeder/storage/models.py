@@ -1,0 +1,56 @@
+"""Public models: list (keyset pages), get, add, delete."""
+
+from __future__ import annotations
+
+from sqlalchemy import func, select
+
+from .db import Database
+from .errors import NotFound
+from .pages import BadCursor, decode_cursor, encode_cursor
+from .tables import Model
+from .tokens import hash_token, new_id, new_token, token_matches
+
+
+def list_page(database: Database, limit: int, cursor: str | None) -> tuple[list[Model], int, str | None]:
+    """Samples first, then uploads newest first; ``next`` is an opaque cursor."""
+    with database.session() as session:
+        total = session.scalar(select(func.count()).select_from(Model)) or 0
+        query = select(Model).order_by(Model.sample.desc(), Model.created_at.desc(), Model.id.desc())
+        offset = decode_cursor(cursor)
+        if not isinstance(offset, int) or isinstance(offset, bool) or not 0 <= offset <= 10**7:
+            raise BadCursor("cursor is not one this server gave out")
+        rows = list(session.scalars(query.offset(offset).limit(limit + 1)))
+        next_cursor = encode_cursor(offset + limit) if len(rows) > limit else None
+        for row in rows:
+            session.expunge(row)
+        return rows[:limit], total, next_cursor
+
+
+def get(database: Database, model_id: str) -> Model:
+    with database.session() as session:
+        row = session.get(Model, model_id)
+        if row is None:
+            raise NotFound("model", model_id)
+        session.expunge(row)
+        return row
+
+
+def add(database: Database, name: str, geometry_text: str, vertex_count: int) -> tuple[Model, str]:
+    token = new_token()
+    row = Model(id="m" + new_id(12), name=name, geometry=geometry_text, vertex_count=vertex_count,
+                sample=False, owner_token_hash=hash_token(token))
+    with database.session(write=True) as session:
+        session.add(row)
+    return row, token
+
+
+def delete(database: Database, model_id: str, token: str | None) -> bool:
+    """Delete if ``token`` owns it; False when it does not (samples have no owner)."""
+    with database.session(write=True) as session:
+        row = session.get(Model, model_id)
+        if row is None:
+            raise NotFound("model", model_id)
+        if not token_matches(token, row.owner_token_hash):
+            return False
+        session.delete(row)
+        return True

@@ -1,0 +1,94 @@
+"""The database schema as SQLAlchemy 2 ORM classes.  Knows nothing of HTTP or DEAP."""
+
+from __future__ import annotations
+
+from datetime import datetime, timezone
+
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    DateTime,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+
+def utcnow() -> datetime:
+    return datetime.now(timezone.utc)
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class Evolution(Base):
+    """One person's run.  ``version`` guards concurrent steps (optimistic locking)."""
+
+    __tablename__ = "evolutions"
+
+    id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    version: Mapped[int] = mapped_column(Integer, nullable=False, default=1)
+    generation: Mapped[int] = mapped_column(Integer, nullable=False, default=0)
+    params: Mapped[dict] = mapped_column(JSON, nullable=False)
+    model_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    branched_from: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
+
+
+class Generation(Base):
+    """Every generation the person saw: its nine, and the engine state to go on from it."""
+
+    __tablename__ = "generations"
+
+    evolution_id: Mapped[str] = mapped_column(
+        String(64), ForeignKey("evolutions.id", ondelete="CASCADE"), primary_key=True
+    )
+    number: Mapped[int] = mapped_column(Integer, primary_key=True)
+    shown: Mapped[list] = mapped_column(JSON, nullable=False)
+    picks: Mapped[list] = mapped_column(JSON, nullable=False, default=list)
+    state: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)  # zlib-compressed JSON
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
+
+
+class Model(Base):
+    """A public 3D model, stored as three.js JSON."""
+
+    __tablename__ = "models"
+
+    id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    name: Mapped[str] = mapped_column(String(100), nullable=False)
+    geometry: Mapped[str] = mapped_column(Text, nullable=False)  # three.js JSON text
+    vertex_count: Mapped[int] = mapped_column(Integer, nullable=False)
+    sample: Mapped[bool] = mapped_column(Boolean, nullable=False, default=False)
+    owner_token_hash: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
+
+    __table_args__ = (Index("ix_models_created", "created_at", "id"),)
+
+
+class Perturbation(Base):
+    """A saved deformation in the public gallery."""
+
+    __tablename__ = "perturbations"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    name: Mapped[str] = mapped_column(String(100), nullable=False)
+    note: Mapped[str] = mapped_column(String(1000), nullable=False, default="")
+    genome: Mapped[dict] = mapped_column(JSON, nullable=False)
+    text: Mapped[str] = mapped_column(Text, nullable=False)
+    search_text: Mapped[str] = mapped_column(Text, nullable=False)  # lower-cased name + note + text
+    model_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    parent_id: Mapped[int | None] = mapped_column(
+        Integer, ForeignKey("perturbations.id", ondelete="SET NULL"), nullable=True
+    )
+    thumbnail: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
+    owner_token_hash: Mapped[str] = mapped_column(String(64), nullable=False)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
+
+    __table_args__ = (Index("ix_perturbations_created", "created_at", "id"),)

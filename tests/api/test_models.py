@@ -1,0 +1,78 @@
+import json
+
+from shapebreeder.storage.samples import SAMPLES
+
+CUBE = {
+    "metadata": {"version": 4.6, "type": "BufferGeometry"},
+    "type": "BufferGeometry",
+    "data": {
+        "attributes": {
+            "position": {"itemSize": 3, "type": "Float32Array", "array": [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1]}
+        },
+        "index": {"type": "Uint16Array", "array": [0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3]},
+    },
+}
+
+
+def test_samples_present_from_first_start(client):
+    body = client.get("/api/models").get_json()
+    ids = {item["id"] for item in body["items"]}
+    assert set(SAMPLES) <= ids and body["total"] >= len(SAMPLES)
+
+
+def test_get_model_returns_three_json(client):
+    body = client.get("/api/models/human").get_json()
+    assert body["vertex_count"] == 13524
+    assert body["model"]["metadata"]["type"] == "Object"
+    assert len(body["model"]["geometries"][0]["data"]["attributes"]["position"]["array"]) == 3 * 13524
+
+
+def test_unknown_model_is_404(client):
+    assert client.get("/api/models/nope").status_code == 404
+
+
+def test_upload_then_delete_only_with_token(client):
+    response = client.post("/api/models", json={"name": "tetra", "model": CUBE})
+    assert response.status_code == 201, response.get_json()
+    created = response.get_json()
+    assert created["vertex_count"] == 4 and created["owner_token"]
+    model_id = created["id"]
+    assert client.get(f"/api/models/{model_id}").get_json()["model"] == CUBE
+    assert client.delete(f"/api/models/{model_id}").status_code == 403
+    assert client.delete(f"/api/models/{model_id}", headers={"Authorization": "Bearer wrong"}).status_code == 403
+    assert client.get(f"/api/models/{model_id}").status_code == 200
+    ok = client.delete(f"/api/models/{model_id}", headers={"Authorization": f"Bearer {created['owner_token']}"})
+    assert ok.status_code == 204
+    assert client.get(f"/api/models/{model_id}").status_code == 404
+
+
+def test_samples_cannot_be_deleted(client):
+    assert client.delete("/api/models/human", headers={"Authorization": "Bearer x"}).status_code == 403
+
+
+def _with_position(array, index=None):
+    model = json.loads(json.dumps(CUBE))
+    model["data"]["attributes"]["position"]["array"] = array
+    if index is not None:
+        model["data"]["index"]["array"] = index
+    return model
+
+
+def test_bad_models_are_refused_and_nothing_is_stored(client):
+    before = client.get("/api/models").get_json()["total"]
+    cases = [
+        _with_position([0, 0, "a", 1, 0, 0, 0, 1, 0, 0, 0, 1]),
+        _with_position([0, 0, 0, 1, 0]),
+        _with_position([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1], index=[0, 1, 9]),
+        _with_position([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1], index=[0, 1, -1]),
+        {"nothing": True},
+        {"geometries": []},
+    ]
+    for model in cases:
+        response = client.post("/api/models", json={"name": "bad", "model": model})
+        assert response.status_code == 422, (model, response.get_json())
+        assert response.mimetype == "application/problem+json"
+    nan = client.post("/api/models", data='{"name":"n","model":' + json.dumps(CUBE).replace('"array": [0, 0, 0', '"array": [NaN, 0, 0') + "}",
+                      content_type="application/json")
+    assert nan.status_code == 422 and "finite" in nan.get_json()["detail"]
+    assert client.get("/api/models").get_json()["total"] == before
