@@ -1,0 +1,21 @@
+"""The interactive GA: DEAP lives here and nowhere else.  See engine.py."""
+
+from .engine import InvalidModel, seed, start, step
+from .errors import EvolutionError, InvalidParams, InvalidPick, InvalidSeed, InvalidState
+from .params import Params
+from .state import Individual, State
+
+__all__ = [
+    "EvolutionError",
+    "Individual",
+    "InvalidModel",
+    "InvalidParams",
+    "InvalidPick",
+    "InvalidSeed",
+    "InvalidState",
+    "Params",
+    "State",
+    "seed",
+    "start",
+    "step",
+]

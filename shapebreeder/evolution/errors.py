@@ -1,0 +1,26 @@
+"""Typed errors of the interactive GA; the API maps them to 4xx responses."""
+
+
+class EvolutionError(ValueError):
+    """Base of every error the evolution package raises on bad input."""
+
+
+class InvalidParams(EvolutionError):
+    """Parameters of a run that are unknown, of the wrong type or out of range."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class InvalidPick(EvolutionError):
+    """A pick that names no individual on show, or an empty list of picks."""
+
+
+class InvalidSeed(EvolutionError):
+    """A genome that cannot join this evolution (for instance, of another mode)."""
+
+
+class InvalidState(EvolutionError):
+    """A stored state that does not read back (corrupt or from another version)."""

@@ -1,0 +1,166 @@
+"""A hash-consed table of the subtrees of a whole population.
+
+Every distinct subtree is one node with an integer id; a tree is the id of its
+root.  Children always get smaller ids than their parents, so ascending id order
+is an evaluation order.  Offspring share most subtrees with their parents, so a
+population of 10,000 trees is a few tens of thousands of nodes, each evaluated
+once per request and stored once in the state's JSON.
+
+A node's key is its record: ``(name, child id, ...)`` for a primitive, ``(name,)``
+for a variable, ``(CONSTANT, value)`` for a constant.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable
+
+from ..expr.primitives import PRIMITIVES, VARIABLES
+from ..expr.tree import Tree
+
+CONSTANT = "#"
+
+
+class Forest:
+    """Nodes, their heights and sizes; add trees, read them back as nested arrays."""
+
+    __slots__ = ("nodes", "heights", "sizes", "_index")
+
+    def __init__(self) -> None:
+        self.nodes: list[tuple] = []
+        self.heights: list[int] = []
+        self.sizes: list[int] = []
+        self._index: dict[tuple, int] = {}
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    def copy(self) -> "Forest":
+        """An independent forest with the same ids (the old one stays as it was)."""
+        fresh = Forest()
+        fresh.nodes = self.nodes.copy()
+        fresh.heights = self.heights.copy()
+        fresh.sizes = self.sizes.copy()
+        fresh._index = self._index.copy()
+        return fresh
+
+    def node(self, key: tuple) -> int:
+        """Id of the node with record ``key`` (children already in the forest)."""
+        ident = self._index.get(key)
+        if ident is None:
+            ident = len(self.nodes)
+            self._index[key] = ident
+            self.nodes.append(key)
+            if len(key) == 1 or key[0] == CONSTANT:
+                self.heights.append(0)
+                self.sizes.append(1)
+            else:
+                self.heights.append(1 + max(self.heights[c] for c in key[1:]))
+                self.sizes.append(1 + sum(self.sizes[c] for c in key[1:]))
+        return ident
+
+    def add(self, tree: Tree) -> int:
+        """Id of a validated nested-array tree (iterative: deep trees cost no recursion)."""
+        ids: list[int] = []
+        stack: list[tuple[Tree, bool]] = [(tree, False)]
+        while stack:
+            item, visited = stack.pop()
+            if isinstance(item, list):
+                if not visited:
+                    stack.append((item, True))
+                    stack.extend((child, False) for child in reversed(item[1:]))
+                    continue
+                arity = len(item) - 1
+                children = ids[-arity:]
+                del ids[-arity:]
+                ids.append(self.node((item[0], *children)))
+            elif isinstance(item, str):
+                ids.append(self.node((item,)))
+            else:
+                ids.append(self.node((CONSTANT, float(item))))
+        return ids[0]
+
+    def tree(self, root: int) -> Tree:
+        """The nested-array tree of ``root`` (fresh lists the caller may keep)."""
+        holder: list = []
+        stack: list[tuple[int, list]] = [(root, holder)]
+        nodes = self.nodes
+        while stack:
+            ident, target = stack.pop()
+            key = nodes[ident]
+            if key[0] == CONSTANT:
+                target.append(key[1])
+            elif len(key) == 1:
+                target.append(key[0])
+            else:
+                item: list = [key[0]]
+                target.append(item)
+                # Children are appended in order: push them reversed.
+                stack.extend((child, item) for child in reversed(key[1:]))
+        return holder[0]
+
+    def closure(self, roots: Iterable[int]) -> set[int]:
+        """Every node reachable from ``roots``."""
+        seen: set[int] = set()
+        stack = list(roots)
+        nodes = self.nodes
+        while stack:
+            ident = stack.pop()
+            if ident in seen:
+                continue
+            seen.add(ident)
+            key = nodes[ident]
+            if len(key) > 1 and key[0] != CONSTANT:
+                stack.extend(key[1:])
+        return seen
+
+    def compact(self, roots: Iterable[int]) -> tuple["Forest", dict[int, int]]:
+        """A new forest holding only what ``roots`` reach, and the old -> new id map."""
+        fresh = Forest()
+        mapping: dict[int, int] = {}
+        for ident in sorted(self.closure(roots)):
+            key = self.nodes[ident]
+            if len(key) > 1 and key[0] != CONSTANT:
+                key = (key[0], *(mapping[c] for c in key[1:]))
+            mapping[ident] = fresh.node(key)
+        return fresh, mapping
+
+    # --- JSON: one entry per node; a number is a constant, a string a variable,
+    # a list [name, child id, ...] a primitive (ids are indices into the list).
+
+    def to_json(self) -> list:
+        out: list = []
+        for key in self.nodes:
+            if key[0] == CONSTANT:
+                out.append(key[1])
+            elif len(key) == 1:
+                out.append(key[0])
+            else:
+                out.append(list(key))
+        return out
+
+    @classmethod
+    def from_json(cls, raw: list) -> "Forest":
+        """Read ``to_json`` output back; raise ValueError on anything malformed."""
+        forest = cls()
+        for position, entry in enumerate(raw):
+            if isinstance(entry, bool):
+                raise ValueError(f"node {position}: not a node")
+            if isinstance(entry, (int, float)):
+                key: tuple = (CONSTANT, float(entry))
+            elif isinstance(entry, str):
+                if entry not in VARIABLES:
+                    raise ValueError(f"node {position}: unknown variable")
+                key = (entry,)
+            elif isinstance(entry, list) and entry and entry[0] in PRIMITIVES:
+                children = entry[1:]
+                if len(children) != PRIMITIVES[entry[0]].arity or not all(
+                    type(c) is int and 0 <= c < position for c in children
+                ):
+                    raise ValueError(f"node {position}: bad children")
+                key = (entry[0], *children)
+            else:
+                raise ValueError(f"node {position}: not a node")
+            if forest.node(key) != position:
+                raise ValueError(f"node {position}: duplicate")
+        return forest
+

@@ -1,0 +1,78 @@
+"""Where individuals are compared: the paper's sample grid, or a model's vertices.
+
+Variables are float32, the precision of the shader that draws them, and lie along
+separate broadcast axes so a subtree that depends on few variables costs few values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..expr.primitives import VARIABLES
+from .params import Params
+
+DTYPE = np.float32
+GRID_STEPS = 10  # 10 values each of x, y, z, t: the paper's 10,000 points
+GRID_RANGE = (-10.0, 10.0)
+MODEL_TIMES = (0.0, 1.5, 3.0)
+MAX_MODEL_SAMPLES = 10_000  # vertices x times, the paper's budget of points
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Variable arrays broadcasting to ``shape``, and unit normals or None.
+
+    With ``normals`` None, mode ``normal`` is measured by the scalar f itself:
+    for any unit normal n, |f1 n - f2 n| = |f1 - f2|, so the grid needs no normals
+    (the one difference, the shader's per-component clamp of f n, only bites past
+    max_displacement).
+    """
+
+    variables: dict[str, np.ndarray]
+    shape: tuple[int, ...]
+    normals: np.ndarray | None = None
+
+    @property
+    def count(self) -> int:
+        return int(np.prod(self.shape))
+
+
+def paper_grid() -> Samples:
+    """10 x 10 x 10 x 10 evenly spaced values of x, y, z, t over [-10, 10]."""
+    axis = np.linspace(*GRID_RANGE, GRID_STEPS, dtype=DTYPE)
+    variables = {
+        name: axis.reshape([GRID_STEPS if i == k else 1 for k in range(len(VARIABLES))])
+        for i, name in enumerate(VARIABLES)
+    }
+    return Samples(variables, (GRID_STEPS,) * len(VARIABLES))
+
+
+def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SAMPLES) -> Samples:
+    """A model's vertices (every k-th, so at most ``max_samples`` points in all)
+    at each of ``times``; normals along, for mode ``normal``."""
+    vertices = np.asarray(model.vertices, dtype=DTYPE).reshape(-1, 3)
+    normals = getattr(model, "normals", None)
+    if len(vertices) == 0:
+        return paper_grid()
+    limit = max(1, max_samples // len(times))
+    # Evenly strided indices: deterministic, and spread over the whole mesh.
+    index = np.unique(np.linspace(0, len(vertices) - 1, min(limit, len(vertices))).astype(np.int64))
+    chosen = vertices[index]
+    t = np.asarray(times, dtype=DTYPE).reshape(1, -1)
+    variables = {name: chosen[:, k : k + 1] for k, name in enumerate(VARIABLES[:3])}
+    variables["t"] = t
+    unit = None
+    if normals is not None:
+        unit = np.asarray(normals, dtype=DTYPE).reshape(-1, 3)[index][:, None, :]
+    return Samples(variables, (len(index), len(times)), unit)
+
+
+def samples_for(params: Params, model: Any = None) -> Samples:
+    """The points behaviour is measured on: the model's when the run's fitness is
+    ``model`` or ``tree`` and a model is given, the paper's grid otherwise."""
+    if model is not None and params.fitness in ("model", "tree"):
+        return model_samples(model)
+    return paper_grid()

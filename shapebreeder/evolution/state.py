@@ -1,0 +1,130 @@
+"""One evolution's whole state, and its JSON form (the server keeps nothing else).
+
+The population's trees are stored as one shared node table (``nodes``, see
+forest.py) and each individual as the ids of its roots: offspring share most of
+their subtrees, so this is several times smaller than one nested array per tree
+and reads back without re-hashing every node.  ``Individual.genome`` gives the
+usual nested-array genome.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..expr.tree import Genome
+from .behaviour import Member
+from .errors import InvalidParams, InvalidState
+from .forest import Forest
+from .params import Params
+
+FORMAT = 1
+
+
+@dataclass(frozen=True)
+class Individual:
+    """One member of the population; ``id`` is unique within its evolution."""
+
+    id: str
+    genome: Genome
+
+    def to_json(self) -> dict:
+        return {"id": self.id, "genome": self.genome.to_json()}
+
+
+@dataclass
+class State:
+    """Everything a step needs.  Treat as immutable: start/step/seed return new ones."""
+
+    params: Params
+    generation: int
+    forest: Forest
+    ids: list[str]
+    members: list[Member]
+    shown_ids: list[str]
+    random_state: tuple
+    next_id: int
+    pending_seeds: list[str] = field(default_factory=list)
+    history: list[dict] = field(default_factory=list)
+
+    # --- reading ----------------------------------------------------------------
+
+    def index_of(self, ident: str) -> int | None:
+        try:
+            return self.ids.index(ident)
+        except ValueError:
+            return None
+
+    def individual(self, ident: str) -> Individual:
+        index = self.ids.index(ident)
+        return Individual(ident, Genome(self.params.mode, tuple(self.forest.tree(r) for r in self.members[index])))
+
+    @property
+    def shown(self) -> list[Individual]:
+        """The individuals on show, picks first."""
+        return [self.individual(ident) for ident in self.shown_ids]
+
+    @property
+    def population(self) -> list[Individual]:
+        return [self.individual(ident) for ident in self.ids]
+
+    # --- JSON -------------------------------------------------------------------
+
+    def to_json(self) -> dict:
+        version, internal, gauss = self.random_state
+        return {
+            "format": FORMAT,
+            "params": self.params.to_json(),
+            "generation": self.generation,
+            "nodes": self.forest.to_json(),
+            "population": {"ids": list(self.ids), "roots": [list(m) for m in self.members]},
+            "shown": list(self.shown_ids),
+            "pending_seeds": list(self.pending_seeds),
+            "next_id": self.next_id,
+            "random": {"version": version, "internal": list(internal), "gauss": gauss},
+            "history": [dict(entry) for entry in self.history],
+        }
+
+    @classmethod
+    def from_json(cls, raw: Any) -> "State":
+        """Read ``to_json`` output back exactly; raise InvalidState if it does not."""
+        try:
+            return cls._from_json(raw)
+        except InvalidState:
+            raise
+        except InvalidParams as error:
+            raise InvalidState(f"stored params: {error}") from None
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as error:
+            raise InvalidState(f"stored state does not read back: {type(error).__name__}: {error}"[:200]) from None
+
+    @classmethod
+    def _from_json(cls, raw: Any) -> "State":
+        if not isinstance(raw, dict) or raw.get("format") != FORMAT:
+            raise InvalidState(f"not a format {FORMAT} evolution state")
+        params = Params.from_json(raw["params"])
+        forest = Forest.from_json(raw["nodes"])
+        ids = [str(i) for i in raw["population"]["ids"]]
+        width = 3 if params.mode == "axes" else 1
+        members = []
+        for roots in raw["population"]["roots"]:
+            member = tuple(roots)
+            if len(member) != width or not all(type(r) is int and 0 <= r < len(forest) for r in member):
+                raise InvalidState("population roots do not match the node table")
+            members.append(member)
+        if len(ids) != len(members) or len(set(ids)) != len(ids):
+            raise InvalidState("population ids do not match its roots")
+        known = set(ids)
+        shown = [str(i) for i in raw["shown"]]
+        pending = [str(i) for i in raw["pending_seeds"]]
+        if not known.issuperset(shown) or not known.issuperset(pending):
+            raise InvalidState("shown or pending ids are not in the population")
+        generator = raw["random"]
+        random_state = (int(generator["version"]), tuple(int(v) for v in generator["internal"]), generator["gauss"])
+        random.Random().setstate(random_state)  # raises on a malformed state
+        generation = raw["generation"]
+        next_id = raw["next_id"]
+        if type(generation) is not int or type(next_id) is not int or generation < 0:
+            raise InvalidState("generation and next_id must be integers")
+        history = [dict(entry) for entry in raw["history"]]
+        return cls(params, generation, forest, ids, members, shown, random_state, next_id, pending, history)
