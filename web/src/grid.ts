@@ -9,6 +9,7 @@ import {
   Vector3,
   WebGLRenderer,
 } from 'three';
+import type { WebGLProgram } from 'three';
 import type { BufferGeometry, Material } from 'three';
 import type { Individual } from './api';
 import { CameraRig } from './cameras';
@@ -21,7 +22,7 @@ export const BACKGROUND = new Color(0x3b3f45);
 const GAP_COLOUR = new Color(0x1e2023);
 const GAP = 2;
 // The key light sits above and to the left of the viewer, in camera space.
-const KEY_LIGHT_OFFSET = new Vector3(-0.6, 0.8, 0.4);
+const KEY_LIGHT_OFFSET = new Vector3(-0.9, 0.7, 0.35);
 
 export interface GridInfo {
   programs: number;
@@ -34,7 +35,7 @@ export class Grid {
   readonly uniforms = createDisplacementUniforms();
   readonly rig: CameraRig;
   private readonly scene = new Scene();
-  private readonly keyLight = new DirectionalLight(0xffffff, 2.2);
+  private readonly keyLight = new DirectionalLight(0xfff8ee, 2.0);
   private readonly meshes: Mesh[] = [];
   private readonly overlays: CellOverlays;
   private individuals: Individual[] = [];
@@ -55,7 +56,7 @@ export class Grid {
     };
     this.rig = new CameraRig(canvas, CELL_COUNT);
     this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
-    this.scene.add(new HemisphereLight(0xf4f1ea, 0x3a3530, 1.1));
+    this.scene.add(new HemisphereLight(0xdde4ee, 0x1c1a18, 0.9));
     this.scene.add(this.keyLight);
     this.resizeIfNeeded();
   }
@@ -141,6 +142,9 @@ export class Grid {
         this.compilingKey = key;
         try {
           this.renderer.compile(mesh, camera, this.scene);
+          if (!this.linked(mesh.material as Material) && !this.programErrors.has(key)) {
+            this.programErrors.set(key, 'the program did not link');
+          }
           if (!this.programErrors.has(key)) this.programErrors.set(key, null);
         } catch (error) {
           this.programErrors.set(key, error instanceof Error ? error.message : String(error));
@@ -151,6 +155,19 @@ export class Grid {
       const message = this.programErrors.get(key) ?? null;
       this.overlays.showError(i, message === null ? null : `This shader did not compile: ${message}`);
     });
+  }
+
+  /**
+   * Whether `material`'s program linked. three checks (and calls onShaderError) on a
+   * program's first use, which compile() does not reach; getUniforms() is that use.
+   */
+  private linked(material: Material): boolean {
+    const properties = this.renderer.properties.get(material) as { currentProgram?: WebGLProgram };
+    const program = properties.currentProgram;
+    if (program === undefined) return false;
+    program.getUniforms();
+    const gl = this.renderer.getContext();
+    return gl.getProgramParameter(program.program as globalThis.WebGLProgram, gl.LINK_STATUS) === true;
   }
 
   private drawable(index: number): boolean {

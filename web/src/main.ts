@@ -91,7 +91,8 @@ async function show(id: string | null): Promise<void> {
     hooks.ready = true;
     status.clear();
   } catch (error) {
-    status.error(error instanceof Error ? error.message : String(error));
+    const message = error instanceof Error ? error.message : String(error);
+    status.error(message, id === null ? undefined : { label: 'Start a new evolution', href: '/' });
   }
 }
 

@@ -1,0 +1,208 @@
+"""The grid in a real browser: nine lit, distinct, animated deformations of one model.
+
+Uses the ``browser`` (Debian's Chromium via Playwright) and ``live_server`` fixtures
+of tests/browser/conftest.py. Pixels come from the canvas itself (readPixels in the
+same task as the render), so captions and overlays do not count as drawn pixels.
+"""
+
+from __future__ import annotations
+
+import base64
+import itertools
+import json
+import os
+import shutil
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.browser
+
+VIEWPORT = {"width": 900, "height": 900}
+READY_TIMEOUT_MS = 90_000
+# Console messages that are not our errors (see shared/BROWSER.md).
+HARMLESS_CONSOLE = ("GPU stall due to ReadPixels",)
+# A pixel is "drawn" when it is this far (sum of |ΔR|+|ΔG|+|ΔB|) from the background.
+DRAWN_THRESHOLD = 24
+MIN_DRAWN_FRACTION = 0.02
+# Two cells differ when at least this fraction of their pixels differ noticeably.
+MIN_DIFFERING_FRACTION = 0.002
+
+READ_CANVAS = """() => {
+  const sb = window.__shapebreeder;
+  sb.renderOnce();
+  const gl = document.getElementById('view').getContext('webgl2');
+  const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+  const pixels = new Uint8Array(w * h * 4);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+  let text = '';
+  for (let i = 0; i < pixels.length; i += 0x8000) {
+    text += String.fromCharCode.apply(null, pixels.subarray(i, i + 0x8000));
+  }
+  return { w, h, data: btoa(text), cells: sb.cells(), background: sb.background };
+}"""
+
+
+@dataclass
+class Watched:
+    """A page and what went wrong on it."""
+
+    page: object
+    page_errors: list[str] = field(default_factory=list)
+    console_errors: list[str] = field(default_factory=list)
+
+
+@pytest.fixture
+def watched(browser, live_server) -> Iterator[Watched]:
+    context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+    page = context.new_page()
+    result = Watched(page)
+    page.on("pageerror", lambda error: result.page_errors.append(str(error)))
+
+    def on_console(message) -> None:
+        if message.type != "error" or any(text in message.text for text in HARMLESS_CONSOLE):
+            return
+        if "favicon" in (message.location or {}).get("url", "") and "404" in message.text:
+            return
+        result.console_errors.append(f"{message.text} ({message.location})")
+
+    page.on("console", on_console)
+    yield result
+    context.close()
+
+
+def open_grid(watched: Watched, base_url: str, hash_: str = "") -> dict:
+    page = watched.page
+    page.goto(f"{base_url}/{hash_}")
+    page.wait_for_function(
+        "() => window.__shapebreeder?.ready === true || !document.getElementById('status')?.hidden "
+        "&& document.getElementById('status')?.dataset.kind === 'error'",
+        timeout=READY_TIMEOUT_MS,
+    )
+    status = page.locator("#status")
+    assert page.evaluate("window.__shapebreeder.ready"), f"page shows an error: {status.text_content()}"
+    page.evaluate("window.__shapebreeder.setTime(1.0)")
+    return read_canvas(page)
+
+
+def read_canvas(page) -> dict:
+    shot = page.evaluate(READ_CANVAS)
+    raw = np.frombuffer(base64.b64decode(shot["data"]), dtype=np.uint8)
+    # readPixels starts at the bottom row; flip to the top-left origin of cells().
+    image = raw.reshape(shot["h"], shot["w"], 4)[::-1, :, :3].astype(np.int16)
+    crops = [image[c["y"] : c["y"] + c["h"], c["x"] : c["x"] + c["w"]] for c in shot["cells"]]
+    return {"image": image, "cells": crops, "rects": shot["cells"], "background": np.array(shot["background"])}
+
+
+def drawn_fraction(crop: np.ndarray, background: np.ndarray) -> float:
+    return float((np.abs(crop - background).sum(axis=-1) > DRAWN_THRESHOLD).mean())
+
+
+def differing_fraction(a: np.ndarray, b: np.ndarray) -> float:
+    h, w = min(a.shape[0], b.shape[0]), min(a.shape[1], b.shape[1])
+    return float((np.abs(a[:h, :w] - b[:h, :w]).sum(axis=-1) > DRAWN_THRESHOLD).mean())
+
+
+def save_screenshot(page, tmp_path: Path) -> Path:
+    path = tmp_path / "grid.png"
+    page.screenshot(path=str(path))
+    # SHAPEBREEDER_SCREENSHOT=/tmp/grid.png keeps a copy to look at.
+    if target := os.environ.get("SHAPEBREEDER_SCREENSHOT"):
+        shutil.copyfile(path, target)
+    return path
+
+
+def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_server, tmp_path):
+    frame = open_grid(watched, live_server)
+    page = watched.page
+    save_screenshot(page, tmp_path)
+
+    rects = frame["rects"]
+    assert len(rects) == 9
+    assert all(r["w"] >= 290 and r["h"] >= 290 for r in rects), rects
+    assert rects[0]["x"] == 0 and rects[0]["y"] == 0
+    assert rects[8]["x"] + rects[8]["w"] == 900 and rects[8]["y"] + rects[8]["h"] == 900
+
+    fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
+    assert all(f > MIN_DRAWN_FRACTION for f in fractions), f"drawn fraction per cell: {fractions}"
+    for (i, a), (j, b) in itertools.combinations(enumerate(frame["cells"]), 2):
+        assert differing_fraction(a, b) > MIN_DIFFERING_FRACTION, f"cells {i + 1} and {j + 1} look the same"
+
+    # A re-render at the same time is the same frame.
+    again = read_canvas(page)
+    assert np.array_equal(frame["image"], again["image"])
+
+    evolution_id = page.evaluate("window.__shapebreeder.evolutionId")
+    assert page.evaluate("location.hash") == f"#/evolution/{evolution_id}"
+    evolution = page.evaluate(f"fetch('/api/evolutions/{evolution_id}').then(r => r.json())")
+    captions = page.locator(".cell-caption").all_text_contents()
+    assert captions == [individual["text"] for individual in evolution["shown"]]
+
+    info = page.evaluate("window.__shapebreeder.info()")
+    assert info["geometries"] == 1
+    assert info["programs"] == len({individual["glsl"] for individual in evolution["shown"]})
+    assert page.locator(".cell-error:visible").count() == 0
+    assert watched.page_errors == []
+    assert watched.console_errors == []
+
+
+def test_time_animates_every_cell(watched: Watched, live_server):
+    first = open_grid(watched, live_server)
+    watched.page.evaluate("window.__shapebreeder.setTime(2.5)")
+    later = read_canvas(watched.page)
+    moved = [differing_fraction(a, b) for a, b in zip(first["cells"], later["cells"])]
+    # Every genome here may not use t, but the grid as a whole must move.
+    assert max(moved) > MIN_DIFFERING_FRACTION, moved
+    assert watched.page_errors == []
+
+
+def test_hash_reopens_the_same_evolution(watched: Watched, live_server):
+    first = open_grid(watched, live_server)
+    page = watched.page
+    evolution_id = page.evaluate("window.__shapebreeder.evolutionId")
+    captions = page.locator(".cell-caption").all_text_contents()
+    page.reload()
+    again = open_grid(watched, live_server, f"#/evolution/{evolution_id}")
+    assert page.evaluate("window.__shapebreeder.evolutionId") == evolution_id
+    assert page.locator(".cell-caption").all_text_contents() == captions
+    assert np.array_equal(first["image"], again["image"])
+    assert watched.page_errors == []
+    assert watched.console_errors == []
+
+
+def test_unknown_evolution_shows_a_readable_error(watched: Watched, live_server):
+    page = watched.page
+    page.goto(f"{live_server}/#/evolution/no-such-evolution")
+    status = page.locator("#status[data-kind='error']")
+    status.wait_for(state="visible", timeout=READY_TIMEOUT_MS)
+    assert "404" in status.text_content()
+    assert page.evaluate("window.__shapebreeder.ready") is False
+    assert watched.page_errors == []
+
+
+def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_server):
+    page = watched.page
+
+    def break_cell_five(route) -> None:
+        if route.request.method != "POST":
+            return route.continue_()
+        response = route.fetch()
+        body = response.json()
+        body["shown"][4]["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
+        route.fulfill(response=response, body=json.dumps(body))
+
+    page.route("**/api/evolutions", break_cell_five)
+    frame = open_grid(watched, live_server)
+    errors = page.locator(".cell-error")
+    assert errors.nth(4).is_visible()
+    assert "did not compile" in errors.nth(4).text_content()
+    assert "undefined_name" in errors.nth(4).text_content()
+    assert [errors.nth(i).is_visible() for i in range(9)].count(True) == 1
+    fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
+    assert fractions[4] < 0.001, fractions
+    assert all(f > MIN_DRAWN_FRACTION for i, f in enumerate(fractions) if i != 4), fractions
+    assert watched.page_errors == []
+    assert watched.console_errors == []
