@@ -9,6 +9,7 @@ no recursion, and stops at the first node over a limit.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any, Union
 
@@ -34,23 +35,22 @@ def validate_tree(raw: Any, max_depth: int = MAX_DEPTH, max_nodes: int = MAX_NOD
         node, path, depth, out = stack.pop()
         nodes += 1
         if nodes > max_nodes:
-            raise InvalidTree(f"tree has more than {max_nodes} nodes")
+            raise InvalidTree(f"tree has more than {max_nodes} nodes", path)
         if depth > max_depth:
             raise InvalidTree(f"tree is deeper than {max_depth}", path)
-        if isinstance(node, bool):
-            raise InvalidTree(f"{str(node).lower()} is not a number, variable or list", path)
-        if isinstance(node, (int, float)):
-            value = float(node)
-            if not math.isfinite(value):
-                raise InvalidTree("constant is not finite", path)
-            if abs(value) > MAX_CONSTANT:
-                raise InvalidTree(f"constant {value:g} is outside ±{MAX_CONSTANT:g}", path)
-            out.append(value)
+        if isinstance(node, numbers.Real) and not isinstance(node, bool):
+            # Compare before converting: float() of a 400-digit JSON integer overflows.
+            if isinstance(node, float) and not math.isfinite(node):
+                raise InvalidTree(f"constant {node!r} is not finite", path)
+            if not -MAX_CONSTANT <= node <= MAX_CONSTANT:
+                raise InvalidTree(f"constant {_shorten(repr(node))} is outside ±{MAX_CONSTANT:g}", path)
+            out.append(float(node))
         elif isinstance(node, str):
             if node not in VARIABLES:
-                hint = " (functions go first in a list)" if node in PRIMITIVES else ""
                 raise InvalidTree(
-                    f"unknown variable {node[:40]!r}{hint}; expected one of {', '.join(VARIABLES)}", path
+                    f"unknown variable {_shorten(node)!r}{_variable_hint(node)}; "
+                    f"expected one of {', '.join(VARIABLES)}",
+                    path,
                 )
             out.append(node)
         elif isinstance(node, list):
@@ -58,8 +58,9 @@ def validate_tree(raw: Any, max_depth: int = MAX_DEPTH, max_nodes: int = MAX_NOD
                 raise InvalidTree("empty list is not a tree", path)
             name = node[0]
             if not isinstance(name, str) or name not in PRIMITIVES:
-                shown = name[:40] if isinstance(name, str) else type(name).__name__
-                raise InvalidTree(f"unknown function {shown!r}", path)
+                if isinstance(name, str):
+                    raise InvalidTree(f"unknown function {_shorten(name)!r}", path)
+                raise InvalidTree(f"a list must start with a function name, not {_json_type(name)}", path)
             arity = PRIMITIVES[name].arity
             if len(node) - 1 != arity:
                 raise InvalidTree(f"{name} takes {arity} argument(s), got {len(node) - 1}", path)
@@ -69,8 +70,30 @@ def validate_tree(raw: Any, max_depth: int = MAX_DEPTH, max_nodes: int = MAX_NOD
             for index in range(len(node) - 1, 0, -1):
                 stack.append((node[index], path + (index,), depth + 1, copy))
         else:
-            raise InvalidTree(f"{type(node).__name__} is not a number, variable or list", path)
+            raise InvalidTree(f"{_json_type(node)} is not a number, variable or list", path)
     return root[0]
+
+
+def _shorten(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _json_type(value: Any) -> str:
+    """How a JSON user would name the type of ``value`` (for messages)."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    names = {type(None): "null", dict: "an object", list: "a list", str: "a string"}
+    return names.get(type(value), "a number" if isinstance(value, numbers.Real) else type(value).__name__)
+
+
+def _variable_hint(name: str) -> str:
+    if name in PRIMITIVES:
+        return " (a function goes first in a list)"
+    try:
+        float(name)
+    except ValueError:
+        return ""
+    return " (a constant is a JSON number, not a string)"
 
 
 def depth(tree: Tree) -> int:
@@ -152,7 +175,7 @@ def _text(node: Tree) -> tuple[str, int]:
     # Returns (text, precedence of its outermost operator).
     if isinstance(node, str):
         return node, ATOM_PRECEDENCE
-    if isinstance(node, float):
+    if not isinstance(node, list):
         text = format_constant(node)
         # A negative constant reads as unary minus on a literal: same binding.
         return text, UNARY_PRECEDENCE if text.startswith("-") else ATOM_PRECEDENCE
@@ -178,7 +201,7 @@ def _text(node: Tree) -> tuple[str, int]:
 
 
 def _is_unsigned_number(node: Tree) -> bool:
-    return isinstance(node, float) and not format_constant(node).startswith("-")
+    return not isinstance(node, (str, list)) and not format_constant(node).startswith("-")
 
 
 def genome_text(genome: Genome) -> str:
