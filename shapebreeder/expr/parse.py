@@ -8,7 +8,7 @@ Grammar (unary minus binds tighter than * and /, operators are left-associative)
     atom    := NUMBER | NAME | NAME "(" expr ("," expr)* ")" | "(" expr ")"
 
 ``-`` directly before a number literal makes a negative constant (``-1e-3``);
-``time`` is accepted for ``t``.  Recursion depth is bounded by the length limit and
+``time`` is accepted for ``t``, and the typographic minus ``−`` (U+2212) for ``-``.  Recursion depth is bounded by the length limit and
 by the tree's depth limit, checked as the parser descends.
 """
 
@@ -16,16 +16,21 @@ from __future__ import annotations
 
 import re
 
+import math
+
 from .errors import ParseError
 from .primitives import BINARY_OPERATORS, PRIMITIVES, VARIABLES
-from .tree import MAX_DEPTH, Tree, validate_tree
+from .tree import MAX_CONSTANT, MAX_DEPTH, Tree, validate_tree
 
 MAX_TEXT_LENGTH = 10_000
 MAX_PARENTHESES = 64  # redundant parentheses add no depth, so they get a limit of their own
 ALIASES = {"time": "t"}
+OPERATOR_ALIASES = {"\u2212": "-"}  # what word processors and papers type for minus
 
+# ASCII digits only: \d would also take other scripts' digits, which float() reads.
 _TOKEN = re.compile(
-    r"\s*(?:(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<op>[-+*/(),]))"
+    r"(?:(?P<number>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+    r"|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<op>[-+*/(),\u2212]))"
 )
 
 
@@ -37,11 +42,14 @@ def _tokens(text: str) -> list[tuple[str, str, int]]:
             position += 1
         if position >= len(text):
             break
+        if text.startswith("**", position) or text.startswith("^", position):
+            raise ParseError("there is no power operator; multiply instead (x * x)", position)
         match = _TOKEN.match(text, position)
         if not match:
             raise ParseError(f"unexpected character {text[position]!r}", position)
         kind = match.lastgroup or "op"
-        tokens.append((kind, match.group(kind), match.start(kind)))
+        value = match.group(kind)
+        tokens.append((kind, OPERATOR_ALIASES.get(value, value), position))
         position = match.end()
     tokens.append(("end", "", len(text)))
     return tokens
@@ -90,19 +98,26 @@ class _Parser:
         if kind == "op" and text == "-":
             self.take()
             if self.peek()[0] == "number":
-                return -float(self.take()[1])
+                return -self.number()
             return ["neg", self.unary(depth + 1)]
         return self.atom(depth)
 
+    def number(self) -> float:
+        _, text, position = self.take()
+        value = float(text)
+        if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
+            raise ParseError(f"number {_shorten(text)} is outside ±{MAX_CONSTANT:g}", position)
+        return value
+
     def atom(self, depth: int) -> Tree:
+        if self.peek()[0] == "number":
+            return self.number()
         kind, text, position = self.take()
-        if kind == "number":
-            return float(text)
         if kind == "name":
             name = ALIASES.get(text, text)
             if self.peek()[1] == "(" and self.peek()[0] == "op":
                 if name not in PRIMITIVES:
-                    raise ParseError(f"unknown function {text!r}", position)
+                    raise ParseError(f"unknown function {_shorten(text)!r}", position)
                 self.take()
                 args = [self.binary(depth + 1, 1)]
                 while self.peek()[1] == ",":
@@ -117,7 +132,9 @@ class _Parser:
                 return name
             if name in PRIMITIVES:
                 raise ParseError(f"function {text!r} needs its arguments in parentheses", position)
-            raise ParseError(f"unknown name {text!r}; variables are {', '.join(VARIABLES)} (or time)", position)
+            raise ParseError(
+                f"unknown name {_shorten(text)!r}; variables are {', '.join(VARIABLES)} (or time)", position
+            )
         if kind == "op" and text == "(":
             self.parentheses += 1
             if self.parentheses > MAX_PARENTHESES:
@@ -130,6 +147,10 @@ class _Parser:
         raise ParseError(f"expected a number, variable, function or '(', found {found}", position)
 
 
+def _shorten(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
 def parse(text: str) -> Tree:
     """Parse infix text into a validated tree; raise ParseError or InvalidTree."""
     if not isinstance(text, str):
@@ -140,5 +161,5 @@ def parse(text: str) -> Tree:
     tree = parser.binary(0, 1)
     kind, token, position = parser.peek()
     if kind != "end":
-        raise ParseError(f"unexpected {token!r} after the expression", position)
+        raise ParseError(f"unexpected {_shorten(token)!r} after the expression", position)
     return validate_tree(tree)
