@@ -15,15 +15,33 @@ import numpy as np
 # Below this magnitude a divisor or a log argument counts as zero.
 PROTECTION_EPSILON = 1e-6
 
+# Products and quotients saturate at this magnitude instead of overflowing.  GPU
+# compilers assume there is no inf or NaN (SwiftShader folds ``v * 0.0`` to 0 even
+# when v is inf, where numpy says NaN), so the language never makes one: with every
+# product and quotient within ±SATURATION, sums of a depth-17 tree stay below
+# 2**17 * SATURATION, far inside float32, and no operation sees an inf.
+SATURATION = 1e20
+
 VARIABLES: tuple[str, ...] = ("x", "y", "z", "t")
 CONSTANT_RANGE: tuple[float, float] = (-1.0, 1.0)
+
+
+def _saturate(value: np.ndarray) -> np.ndarray:
+    # minimum/maximum rather than np.clip: the same values (inf saturates), cheaper.
+    return np.minimum(np.maximum(value, -SATURATION), SATURATION)
+
+
+def _saturating_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    with np.errstate(all="ignore"):
+        return _saturate(np.multiply(a, b))
 
 
 def _protected_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b)
     small = np.abs(b) < PROTECTION_EPSILON
     with np.errstate(all="ignore"):
-        return np.where(small, np.ones_like(b), a / np.where(small, np.ones_like(b), b))
+        quotient = _saturate(a / np.where(small, np.ones_like(b), b))
+    return np.where(small, np.ones_like(quotient), quotient)
 
 
 def _protected_log(a: np.ndarray) -> np.ndarray:
@@ -59,7 +77,7 @@ PRIMITIVES: dict[str, Primitive] = {
     for p in (
         Primitive("add", 2, np.add, "({0} + {1})", "+", 1),
         Primitive("sub", 2, np.subtract, "({0} - {1})", "-", 1),
-        Primitive("mul", 2, np.multiply, "({0} * {1})", "*", 2),
+        Primitive("mul", 2, _saturating_mul, "sb_mul({0}, {1})", "*", 2),
         Primitive("div", 2, _protected_div, "sb_div({0}, {1})", "/", 2),
         Primitive("neg", 1, np.negative, "(-{0})"),
         Primitive("ceil", 1, np.ceil, "ceil({0})"),
@@ -72,9 +90,10 @@ PRIMITIVES: dict[str, Primitive] = {
 }
 
 # GLSL definitions of the protected helpers named in the table above; the
-# emitter prepends them to every shader.  Same epsilon as numpy.
+# emitter prepends them to every shader.  Same epsilon and saturation as numpy.
 GLSL_HELPERS = f"""\
-float sb_div(float a, float b) {{ return abs(b) < {PROTECTION_EPSILON:.1e} ? 1.0 : a / b; }}
+float sb_mul(float a, float b) {{ return clamp(a * b, -{SATURATION:.1e}, {SATURATION:.1e}); }}
+float sb_div(float a, float b) {{ return abs(b) < {PROTECTION_EPSILON:.1e} ? 1.0 : clamp(a / b, -{SATURATION:.1e}, {SATURATION:.1e}); }}
 float sb_log(float a) {{ return abs(a) < {PROTECTION_EPSILON:.1e} ? 0.0 : log(abs(a)); }}
 """
 
