@@ -11,6 +11,7 @@ import base64
 import itertools
 import json
 import os
+import re
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -149,13 +150,32 @@ def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_ser
     assert watched.console_errors == []
 
 
-def test_time_animates_every_cell(watched: Watched, live_server):
-    first = open_grid(watched, live_server)
-    watched.page.evaluate("window.__shapebreeder.setTime(2.5)")
-    later = read_canvas(watched.page)
-    moved = [differing_fraction(a, b) for a, b in zip(first["cells"], later["cells"])]
-    # Every genome here may not use t, but the grid as a whole must move.
-    assert max(moved) > MIN_DIFFERING_FRACTION, moved
+def test_time_moves_the_cells_that_use_it(watched: Watched, live_server):
+    page = watched.page
+
+    def make_cell_one_wave(route) -> None:
+        # A random first generation may not use t at all: make cell 1 use it.
+        if route.request.method != "POST":
+            return route.continue_()
+        response = route.fetch()
+        body = response.json()
+        first = body["shown"][0]
+        first["glsl"], count = re.subn(r"(float sb_f0\(float x, float y, float z, float t\) \{ return ).*?; \}",
+                                       r"\1sin(y + t); }", first["glsl"])
+        assert count == 1, first["glsl"]
+        first["text"] = "sin(y + t)"
+        route.fulfill(response=response, body=json.dumps(body))
+
+    page.route("**/api/evolutions", make_cell_one_wave)
+    before = open_grid(watched, live_server)
+    page.evaluate("() => window.__shapebreeder.setTime(2.5)")
+    after = read_canvas(page)
+    texts = page.locator(".cell-caption").all_text_contents()
+    for i, (a, b) in enumerate(zip(before["cells"], after["cells"])):
+        if i == 0:
+            assert differing_fraction(a, b) > MIN_DIFFERING_FRACTION, "cell 1 did not move with t"
+        elif not re.search(r"\bt\b", texts[i]):
+            assert np.array_equal(a, b), f"cell {i + 1} ({texts[i]}) moved without t"
     assert watched.page_errors == []
 
 
@@ -206,3 +226,22 @@ def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_ser
     assert all(f > MIN_DRAWN_FRACTION for i, f in enumerate(fractions) if i != 4), fractions
     assert watched.page_errors == []
     assert watched.console_errors == []
+
+
+def test_grid_follows_the_window_size(watched: Watched, live_server):
+    open_grid(watched, live_server)
+    page = watched.page
+    page.set_viewport_size({"width": 600, "height": 420})
+    page.wait_for_function("() => window.__shapebreeder.cells()[8]?.y + window.__shapebreeder.cells()[8]?.h === 420")
+    frame = read_canvas(page)
+    assert frame["image"].shape[:2] == (420, 600)
+    rects = frame["rects"]
+    assert rects[8]["x"] + rects[8]["w"] == 600
+    assert all(190 <= r["w"] <= 200 and 130 <= r["h"] <= 140 for r in rects), rects
+    overlay = page.locator(".cell").nth(4).bounding_box()
+    assert (overlay["x"], overlay["y"], overlay["width"], overlay["height"]) == (
+        rects[4]["x"], rects[4]["y"], rects[4]["w"], rects[4]["h"]
+    )
+    fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
+    assert all(f > MIN_DRAWN_FRACTION for f in fractions), fractions
+    assert watched.page_errors == []

@@ -25,6 +25,10 @@ export interface Evolution {
   generation: number;
   params: Record<string, unknown>;
   shown: Individual[];
+  /** The model it evolves on (the server also keeps it in params.model_id). */
+  model_id?: string;
+  /** Optimistic-concurrency version, for steps to come. */
+  version?: number;
 }
 
 export interface ModelSummary {

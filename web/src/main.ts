@@ -105,8 +105,10 @@ async function showModel(id: string): Promise<void> {
 }
 
 function modelIdOf(evolution: Evolution): string {
-  const id = evolution.params['model_id'];
-  return typeof id === 'string' && id !== '' ? id : DEFAULT_MODEL;
+  for (const id of [evolution.model_id, evolution.params['model_id']]) {
+    if (typeof id === 'string' && id !== '') return id;
+  }
+  return DEFAULT_MODEL;
 }
 
 function byId(id: string): HTMLElement {
