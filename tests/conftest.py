@@ -55,3 +55,14 @@ def app(database_url):
 @pytest.fixture
 def client(app):
     return app.test_client()
+
+
+@pytest.fixture
+def request_postgres_url() -> str:
+    """An empty PostgreSQL database (for tests that need PostgreSQL itself)."""
+    if not POSTGRES_URL:
+        if IN_CI:
+            pytest.fail("SHAPEBREEDER_TEST_POSTGRES_URL is not set in CI: PostgreSQL is missing")
+        pytest.skip("PostgreSQL not available (set SHAPEBREEDER_TEST_POSTGRES_URL)")
+    _reset_postgres(POSTGRES_URL)
+    return POSTGRES_URL

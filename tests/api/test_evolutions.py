@@ -1,0 +1,138 @@
+import threading
+
+import pytest
+
+
+def start(client, **params):
+    response = client.post("/api/evolutions", json={"params": params})
+    assert response.status_code == 201, response.get_json()
+    return response.get_json()
+
+
+def test_empty_body_starts_with_defaults(client):
+    body = start(client)
+    assert body["generation"] == 0 and len(body["id"]) >= 22
+    assert body["params"]["population"] == 100 and body["params"]["mode"] == "uniform"
+    assert body["params"]["model_id"] == "human"
+    shown = body["shown"]
+    assert len(shown) == 9 and len({i["id"] for i in shown}) == 9
+    assert len({i["text"] for i in shown}) == 9
+    for individual in shown:
+        assert "sb_displacement" in individual["glsl"] and individual["genome"]["mode"] == "uniform"
+    again = client.get(f"/api/evolutions/{body['id']}").get_json()
+    assert again["shown"] == shown
+
+
+def test_same_seed_same_nine(client):
+    first = start(client, seed=42, population=30)
+    second = start(client, seed=42, population=30)
+    assert [i["genome"] for i in first["shown"]] == [i["genome"] for i in second["shown"]]
+
+
+def test_step_keeps_picks_and_records_history(client):
+    body = start(client, seed=7, population=40)
+    picks = [body["shown"][0]["id"], body["shown"][4]["id"]]
+    response = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": picks})
+    assert response.status_code == 200, response.get_json()
+    stepped = response.get_json()
+    assert stepped["generation"] == 1 and stepped["version"] == body["version"] + 1
+    kept = {i["id"]: i["genome"] for i in stepped["shown"]}
+    for pick in picks:
+        assert pick in kept
+    assert {i["id"] for i in stepped["shown"]} != {i["id"] for i in body["shown"]}
+    history = client.get(f"/api/evolutions/{body['id']}/generations/0").get_json()
+    assert history["picks"] == picks and [i["id"] for i in history["shown"]] == [i["id"] for i in body["shown"]]
+    many = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [stepped["shown"][0]["id"]], "generations": 5})
+    assert many.status_code == 200 and many.get_json()["generation"] == 6
+
+
+def test_branch_goes_on_from_an_earlier_generation(client):
+    body = start(client, seed=3, population=30)
+    stepped = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [body["shown"][1]["id"]]}).get_json()
+    branch = client.post(f"/api/evolutions/{body['id']}/branches", json={"generation": 0})
+    assert branch.status_code == 201
+    branched = branch.get_json()
+    assert branched["id"] != body["id"] and branched["generation"] == 0 and branched["branched_from"] == body["id"]
+    assert [i["id"] for i in branched["shown"]] == [i["id"] for i in body["shown"]]
+    # the original is untouched
+    assert client.get(f"/api/evolutions/{body['id']}").get_json()["generation"] == stepped["generation"]
+    assert client.post(f"/api/evolutions/{body['id']}/branches", json={"generation": 9}).status_code == 404
+
+
+def test_seed_appears_in_the_next_nine(client):
+    body = start(client, seed=11, population=30)
+    saved = client.post("/api/perturbations", json={"name": "s", "genome": {"mode": "uniform", "trees": [["mul", 0.75, ["sin", ["mul", "x", "y"]]]]}}).get_json()
+    seeded = client.post(f"/api/evolutions/{body['id']}/seeds", json={"perturbation_id": saved["id"]})
+    assert seeded.status_code == 201, seeded.get_json()
+    stepped = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [body["shown"][0]["id"]]}).get_json()
+    assert saved["genome"] in [i["genome"] for i in stepped["shown"]] or saved["genome"] in [i["genome"] for i in seeded.get_json()["shown"]]
+
+
+def test_start_from_a_saved_perturbation(client):
+    genome = {"mode": "uniform", "trees": [["sin", ["mul", "y", "t"]]]}
+    saved = client.post("/api/perturbations", json={"name": "s", "genome": genome}).get_json()
+    response = client.post("/api/evolutions", json={"params": {"seed": 1}, "seed_perturbation_id": saved["id"]})
+    assert response.status_code == 201
+    assert genome in [i["genome"] for i in response.get_json()["shown"]]
+
+
+@pytest.mark.parametrize("params", [
+    {"population": 0}, {"population": -1}, {"population": 10**9}, {"population": "many"},
+    {"mode": "sideways"}, {"crossover": 2}, {"mutation": -0.1}, {"fitness": "vibes"}, {"colour": "red"},
+    {"model_id": 5},
+])
+def test_bad_params_are_422_and_create_nothing(client, params):
+    response = client.post("/api/evolutions", json={"params": params})
+    assert response.status_code == 422, response.get_json()
+    assert response.mimetype == "application/problem+json"
+
+
+def test_unknown_model_is_404(client):
+    assert client.post("/api/evolutions", json={"params": {"model_id": "nope"}}).status_code == 404
+
+
+def test_bad_steps(client):
+    body = start(client, seed=5, population=20)
+    url = f"/api/evolutions/{body['id']}/steps"
+    assert client.post(url, json={"picks": []}).status_code == 422
+    assert client.post(url, json={"picks": ["not-shown"]}).status_code == 422
+    assert client.post(url, json={"picks": [body["shown"][0]["id"]], "generations": 10**6}).status_code == 422
+    assert client.post(url, json={"picks": [body["shown"][0]["id"]], "generations": 0}).status_code == 422
+    assert client.post("/api/evolutions/unknown/steps", json={"picks": ["a"]}).status_code == 404
+    assert client.get(f"/api/evolutions/{body['id']}").get_json()["generation"] == 0
+    ok = client.post(url, json={"picks": [body["shown"][0]["id"]]})
+    assert ok.status_code == 200
+
+
+def test_stale_version_is_409(client):
+    body = start(client, seed=9, population=20)
+    url = f"/api/evolutions/{body['id']}/steps"
+    pick = body["shown"][0]["id"]
+    assert client.post(url, json={"picks": [pick], "expected_version": body["version"]}).status_code == 200
+    stale = client.post(url, json={"picks": [pick], "expected_version": body["version"]})
+    assert stale.status_code == 409
+
+
+def test_concurrent_steps_one_wins_one_conflicts(app):
+    client = app.test_client()
+    body = start(client, seed=13, population=200)
+    url = f"/api/evolutions/{body['id']}/steps"
+    pick = body["shown"][0]["id"]
+    barrier = threading.Barrier(2)
+    statuses = []
+
+    def step():
+        local = app.test_client()
+        barrier.wait()
+        statuses.append(local.post(url, json={"picks": [pick], "generations": 3}).status_code)
+
+    threads = [threading.Thread(target=step) for _ in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    final = client.get(f"/api/evolutions/{body['id']}").get_json()
+    assert sorted(statuses) in ([200, 409], [200, 200])
+    # never a lost or duplicated generation: the generation equals 3 x the successes
+    assert final["generation"] == 3 * statuses.count(200)
+    assert final["version"] == 1 + statuses.count(200)
