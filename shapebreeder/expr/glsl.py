@@ -66,10 +66,12 @@ def displacement_function(genome: Genome) -> str:
         raw = "vec3(sb_f0(p.x, p.y, p.z, t))"
     lines.append(
         "float sb_finite(float v) { return (isnan(v) || isinf(v)) ? 0.0 : v; }\n"
-        "vec3 sb_displacement(vec3 p, vec3 n, float t, float amplitude, float max_displacement) {\n"
-        f"  vec3 d = amplitude * {raw};\n"
+        # Parameter names must not repeat a uniform's: Godot 4 rejects a function
+        # parameter that shadows a uniform ("Redefinition of 'amplitude'").
+        "vec3 sb_displacement(vec3 p, vec3 n, float t, float sb_amplitude, float sb_limit) {\n"
+        f"  vec3 d = sb_amplitude * {raw};\n"
         "  d = vec3(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));\n"
-        "  return clamp(d, -max_displacement, max_displacement);\n"
+        "  return clamp(d, -sb_limit, sb_limit);\n"
         "}"
     )
     return "\n".join(lines) + "\n"

@@ -1,0 +1,315 @@
+"""GLSL: golden expression text, and every emitted shader compiles (glslangValidator).
+
+Debian's glslangValidator (package glslang-tools) is required: missing, these tests
+fail, never skip.  Shaders are validated in batches, many files per process and
+two processes at a time (the machine has two cores), so hundreds take seconds.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+import shutil
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+
+from shapebreeder.expr import glsl, validate_genome
+from shapebreeder.expr.parse import parse
+from shapebreeder.expr.primitives import PRIMITIVES, VARIABLES
+from shapebreeder.expr.tree import MAX_CONSTANT, MAX_DEPTH, MAX_NODES, MODES, Genome, size
+from strategies import random_genome, trees
+
+GLSLANG = "/usr/bin/glslangValidator"
+FILES_PER_PROCESS = 150
+
+# The paper's Figure 7.
+FIGURE_7 = ["sin(x)", "sin(x) * sin(y)", "ceil(y)", "sin(cos(z − y))", "sin(y)", "sin(y * time)", "x / (x + z)", "x / z"]
+
+
+def figure_7_genomes() -> dict[str, Genome]:
+    """Every Figure 7 example in every mode (axes: three consecutive examples)."""
+    examples = [parse(text) for text in FIGURE_7]
+    out = {}
+    for i, text in enumerate(FIGURE_7):
+        out[f"fig7-{i}-uniform"] = Genome("uniform", (examples[i],))
+        out[f"fig7-{i}-normal"] = Genome("normal", (examples[i],))
+        out[f"fig7-{i}-axes"] = Genome("axes", tuple(examples[(i + k) % len(examples)] for k in range(3)))
+    return out
+
+
+def edge_genomes() -> dict[str, Genome]:
+    """Trees at the limits: deepest, largest, extreme and odd constants."""
+    deepest = "x"
+    for k in range(MAX_DEPTH):
+        deepest = [("sin", "neg", "sqrt", "log", "floor", "ceil", "cos")[k % 7], deepest]
+    largest = balanced(MAX_NODES)
+    constants = [MAX_CONSTANT, -MAX_CONSTANT, 0.0, -0.0, 5e-324, 1e-45, -1e-3, 3.0, 123456.789, 0.1]
+    trees_ = {"deepest": deepest, "largest": largest}
+    for i, value in enumerate(constants):
+        trees_[f"constant-{i}"] = ["add", ["mul", value, "x"], ["div", value, "t"]]
+    out = {name: validate_genome({"mode": "uniform", "trees": [tree]}) for name, tree in trees_.items()}
+    assert size(out["largest"].trees[0]) == MAX_NODES
+    return out
+
+
+def balanced(nodes: int, k: int = 0):
+    """A tree of exactly ``nodes`` nodes, height about log2(nodes), mixing primitives."""
+    if nodes == 1:
+        return VARIABLES[k % len(VARIABLES)]
+    if nodes == 2:
+        return [("sin", "log", "floor", "sqrt")[k % 4], VARIABLES[k % len(VARIABLES)]]
+    left = (nodes - 1) // 2
+    return [("add", "mul", "sub", "div")[k % 4], balanced(left, k + 1), balanced(nodes - 1 - left, k + 2)]
+
+
+def random_genomes(count: int = 300, seed: int = 7) -> dict[str, Genome]:
+    rng = random.Random(seed)
+    modes = sorted(MODES)
+    return {f"random-{i}": random_genome(rng, modes[i % len(modes)], max_depth=7) for i in range(count)}
+
+
+ALL_GENOMES = {**figure_7_genomes(), **edge_genomes(), **random_genomes()}
+
+
+# --- glslangValidator ------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def glslang() -> str:
+    path = shutil.which("glslangValidator") or (GLSLANG if Path(GLSLANG).exists() else None)
+    if path is None:
+        pytest.fail(
+            "glslangValidator is missing: apt-get install -y glslang-tools "
+            "(these tests fail rather than skip, so a broken shader can never pass unnoticed)"
+        )
+    return path
+
+
+def compile_errors(glslang: str, folder: Path, sources: dict[str, str]) -> dict[str, str]:
+    """Validate each source as its own vertex shader; {name: error text} of those that fail."""
+    paths = {}
+    for name, source in sources.items():
+        path = folder / f"{name}.vert"
+        path.write_text(source)
+        paths[str(path)] = name
+    chunks = [list(paths)[i : i + FILES_PER_PROCESS] for i in range(0, len(paths), FILES_PER_PROCESS)]
+
+    def run(chunk: list[str]) -> tuple[list[str], subprocess.CompletedProcess]:
+        return chunk, subprocess.run([glslang, *chunk], capture_output=True, text=True, timeout=120)
+
+    errors: dict[str, list[str]] = {}
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for chunk, result in pool.map(run, chunks):
+            # glslangValidator prints each file's name on a line of its own, then its messages.
+            current = None
+            for line in (result.stdout + result.stderr).splitlines():
+                if line.strip() in paths:
+                    current = paths[line.strip()]
+                elif current and ("ERROR" in line or "error" in line):
+                    errors.setdefault(current, []).append(line)
+            if result.returncode != 0 and not any(paths[p] in errors for p in chunk):
+                raise AssertionError(f"glslangValidator failed without naming a file:\n{result.stdout}{result.stderr}")
+    return {name: "\n".join(lines) for name, lines in errors.items()}
+
+
+def assert_all_compile(glslang, folder, sources):
+    errors = compile_errors(glslang, folder, sources)
+    if errors:
+        name, error = next(iter(errors.items()))
+        raise AssertionError(f"{len(errors)} of {len(sources)} shaders fail; first, {name}:\n{error}\n\n{sources[name]}")
+
+
+def test_the_validator_catches_a_broken_shader(glslang, tmp_path):
+    good = glsl.standalone_vertex_shader(Genome("uniform", ("x",)))
+    errors = compile_errors(glslang, tmp_path, {"good": good, "bad": good.replace("return", "retrun", 1)})
+    assert list(errors) == ["bad"]
+
+
+# --- the three targets ---------------------------------------------------------------
+
+
+def three_harness(genome: Genome) -> str:
+    """What three.js builds from a material with our onBeforeCompile hook, reduced to
+    the names the hook relies on (three's prefix declares position and normal;
+    beginnormal_vertex and begin_vertex declare objectNormal and transformed)."""
+    return f"""\
+#version 300 es
+precision highp float;
+uniform mat4 modelViewMatrix;
+uniform mat4 projectionMatrix;
+in vec3 position;
+in vec3 normal;
+{glsl.three_snippet(genome)}
+void main() {{
+  vec3 objectNormal = vec3(normal);
+  vec3 transformed = vec3(position);
+  {glsl.THREE_INJECTION}
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(transformed, 1.0);
+}}
+"""
+
+
+GODOT_BUILTINS = ("VERTEX", "NORMAL", "TIME")
+
+
+def godot_harness(shader: str) -> str:
+    """A Godot 4 spatial shader as GLSL ES 3.00: its built-ins declared, uniform
+    initialisers dropped (GLSL ES refuses them), vertex() called from main()."""
+    first, _, body = shader.partition("\n")
+    assert first == "shader_type spatial;"
+    body = re.sub(r"^(uniform\s+\w+\s+\w+)\s*=\s*[^;]+;", r"\1;", body, flags=re.MULTILINE)
+    return (
+        "#version 300 es\nprecision highp float;\n"
+        "uniform float TIME;\nvec3 VERTEX;\nvec3 NORMAL;\n"
+        f"{body}\n"
+        "void main() { vertex(); gl_Position = vec4(VERTEX, 1.0); }\n"
+    )
+
+
+def godot_problems(shader: str) -> list[str]:
+    """Godot rules glslang cannot check."""
+    problems = []
+    uniforms = set(re.findall(r"^uniform\s+\w+\s+(\w+)", shader, flags=re.MULTILINE))
+    for match in re.finditer(r"^\w+\s+(\w+)\s*\(([^)]*)\)\s*\{(.*)$", shader, flags=re.MULTILINE):
+        function, parameters, rest = match.groups()
+        names = {p.split()[-1] for p in parameters.split(",") if p.strip()}
+        # Godot 4 rejects a parameter that shadows a uniform (godotengine/godot#74817).
+        if names & uniforms:
+            problems.append(f"{function}: parameter(s) {sorted(names & uniforms)} shadow uniforms")
+        if function != "vertex":
+            body = rest if rest.rstrip().endswith("}") else shader[match.end() : shader.find("\n}", match.end())]
+            used = [b for b in GODOT_BUILTINS if re.search(rf"\b{b}\b", body)]
+            if used:  # built-ins exist only inside the processor functions
+                problems.append(f"{function} uses {used}")
+    for name, default in re.findall(r"^uniform\s+float\s+(\w+)\s*=\s*([^;]+);", shader, flags=re.MULTILINE):
+        if not re.fullmatch(r"-?[0-9]+\.[0-9]*(e[-+]?[0-9]+)?", default):
+            problems.append(f"uniform {name} default {default!r} is not a float literal")
+    return problems
+
+
+TARGETS = {
+    "standalone": glsl.standalone_vertex_shader,
+    "three": three_harness,
+    "godot": lambda genome: godot_harness(glsl.godot_shader(genome)),
+}
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_every_shader_compiles(target, glslang, tmp_path):
+    emit = TARGETS[target]
+    sources = {name: emit(genome) for name, genome in ALL_GENOMES.items()}
+    assert len(sources) > 300
+    assert_all_compile(glslang, tmp_path, sources)
+
+
+def test_godot_shaders_keep_godot_rules():
+    for name, genome in ALL_GENOMES.items():
+        assert godot_problems(glsl.godot_shader(genome)) == [], name
+
+
+def test_the_godot_rule_check_would_catch_shadowing():
+    shader = "shader_type spatial;\nuniform float amplitude = 1.0;\nfloat f(float amplitude) { return TIME; }\n"
+    assert len(godot_problems(shader)) == 2
+
+
+def test_standalone_shader_declares_what_a_host_binds():
+    source = glsl.standalone_vertex_shader(Genome("uniform", ("x",)))
+    assert source.startswith("#version 300 es\n")
+    for declaration in ["in vec3 position;", "in vec3 normal;", "uniform float time;", "uniform float amplitude;",
+                        "uniform float max_displacement;", "uniform float model_scale;"]:  # fmt: skip
+        assert declaration in source
+
+
+def test_three_export_embeds_the_snippet_and_the_injection():
+    genome = Genome("normal", (["sin", ["mul", "y", "t"]],))
+    exported = glsl.three_export(genome)
+    assert glsl.three_snippet(genome) in exported
+    assert glsl.THREE_INJECTION in exported
+    assert "export function applyPerturbation(shader)" in exported
+    assert exported.count("`") == 2  # one template literal, nothing to escape in it
+    assert set(glsl.THREE_UNIFORMS) <= set(re.findall(r"uniform float (\w+);", glsl.three_snippet(genome)))
+
+
+def test_targets_name_every_emitter():
+    genome = Genome("uniform", ("x",))
+    assert set(glsl.TARGETS) == {"three", "glsl", "godot"}
+    for emit in glsl.TARGETS.values():
+        assert "sb_displacement" in emit(genome)
+
+
+# --- golden text --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text, expression",
+    [
+        ("sin(x)", "sin(x)"),
+        ("sin(x) * sin(y)", "sb_mul(sin(x), sin(y))"),
+        ("ceil(y)", "ceil(y)"),
+        ("sin(cos(z - y))", "sin(cos((z - y)))"),
+        ("sin(y * time)", "sin(sb_mul(y, t))"),
+        ("x / (x + z)", "sb_div(x, (x + z))"),
+        ("x / z", "sb_div(x, z)"),
+        ("-(-0.5)", "(-(-0.5))"),
+        ("x - -0.5", "(x - (-0.5))"),
+        ("sqrt(log(3))", "sqrt(abs(sb_log(3.0)))"),
+        ("floor(2.5 + t) - 1e-05", "(floor((2.5 + t)) - 1e-05)"),
+        ("-x * 1000000", "sb_mul((-x), 1000000.0)"),
+    ],
+)
+def test_golden_expressions(text, expression):
+    assert glsl.expression(parse(text)) == expression
+
+
+@pytest.mark.parametrize(
+    "value, text",
+    [(3.0, "3.0"), (-0.5, "(-0.5)"), (1e-05, "1e-05"), (1e6, "1000000.0"), (-0.0, "(-0.0)"), (0.1, "0.1"), (5e-324, "5e-324")],
+)
+def test_literals_always_read_as_floats(value, text):
+    assert glsl.literal(value) == text
+
+
+GOLDEN_UNIFORM_SIN_X = """\
+float sb_mul(float a, float b) { return clamp(a * b, -1.0e+20, 1.0e+20); }
+float sb_div(float a, float b) { return abs(b) < 1.0e-06 ? 1.0 : clamp(a / b, -1.0e+20, 1.0e+20); }
+float sb_log(float a) { return abs(a) < 1.0e-06 ? 0.0 : log(abs(a)); }
+float sb_f0(float x, float y, float z, float t) { return sin(x); }
+float sb_finite(float v) { return (isnan(v) || isinf(v)) ? 0.0 : v; }
+vec3 sb_displacement(vec3 p, vec3 n, float t, float sb_amplitude, float sb_limit) {
+  vec3 d = sb_amplitude * vec3(sb_f0(p.x, p.y, p.z, t));
+  d = vec3(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));
+  return clamp(d, -sb_limit, sb_limit);
+}
+"""
+
+
+def test_golden_displacement_function():
+    assert glsl.displacement_function(Genome("uniform", (["sin", "x"],))) == GOLDEN_UNIFORM_SIN_X
+
+
+def test_modes_combine_the_trees_as_the_design_says():
+    axes = glsl.displacement_function(Genome("axes", ("x", "y", "z")))
+    assert "vec3(sb_f0(p.x, p.y, p.z, t), sb_f1(p.x, p.y, p.z, t), sb_f2(p.x, p.y, p.z, t))" in axes
+    assert "sb_f0(p.x, p.y, p.z, t) * n" in glsl.displacement_function(Genome("normal", ("x",)))
+
+
+# Everything an expression may contain: the table's spellings, variables and numbers.
+ALLOWED_WORDS = set(VARIABLES) | {"abs"} | {
+    word for primitive in PRIMITIVES.values() for word in re.findall(r"[A-Za-z_]\w*", primitive.glsl)
+}
+TOKEN = re.compile(r"\s*(?:([A-Za-z_]\w*)|([0-9]+\.[0-9]*(?:e[-+]?[0-9]+)?|[0-9]+e[-+]?[0-9]+)|([-+*/(),]))")
+
+
+@given(trees(7))
+def test_expressions_contain_only_table_text_variables_and_numbers(tree):
+    expression = glsl.expression(tree)
+    position = 0
+    while position < len(expression):
+        match = TOKEN.match(expression, position)
+        assert match, f"unexpected text at {position}: {expression[position:position + 20]!r}"
+        assert match.group(1) is None or match.group(1) in ALLOWED_WORDS
+        position = match.end()
