@@ -56,6 +56,52 @@ def init_db(args) -> int:
     return 0
 
 
+def _load_genome(spec: str, database_url: str):
+    """A genome from a JSON file (a genome, or a saved perturbation) or a perturbation id."""
+    from .expr.tree import validate_genome
+
+    path = Path(spec)
+    if path.is_file():
+        raw = json.loads(path.read_text())
+        return validate_genome(raw.get("genome", raw) if isinstance(raw, dict) else raw)
+    if not spec.isdigit():
+        raise SystemExit(f"--perturbation: {spec!r} is neither a file nor a perturbation id")
+    from .storage import perturbations
+    from .storage.db import Database
+    from .storage.errors import NotFound
+
+    try:
+        return validate_genome(perturbations.get(Database(database_url), int(spec)).genome)
+    except NotFound as error:
+        raise SystemExit(str(error)) from None
+
+
+def bake_command(args) -> int:
+    from . import bake
+    from .meshes import parse_model
+
+    genome = _load_genome(args.perturbation, _database_url(args))
+    mesh = bake.bake(genome, parse_model(json.loads(Path(args.model).read_text())), t=args.t, amplitude=args.amplitude)
+    fmt = args.format or Path(args.output).suffix.lstrip(".").lower() or "glb"
+    if fmt not in bake.WRITERS:
+        raise SystemExit(f"unknown format {fmt!r}; use one of {', '.join(bake.WRITERS)}")
+    Path(args.output).write_bytes(bake.WRITERS[fmt](mesh))
+    print(f"wrote {args.output} ({mesh.vertex_count} vertices, t={args.t})")
+    return 0
+
+
+def shader_command(args) -> int:
+    from .expr import glsl
+
+    genome = _load_genome(args.perturbation, _database_url(args))
+    code = glsl.TARGETS[args.target](genome)
+    if args.output:
+        Path(args.output).write_text(code)
+    else:
+        sys.stdout.write(code)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="shapebreeder", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -75,6 +121,23 @@ def main(argv: list[str] | None = None) -> int:
     init_parser = commands.add_parser("init-db", help="create or upgrade the database schema")
     init_parser.add_argument("--database")
     init_parser.set_defaults(run=init_db)
+
+    bake_parser = commands.add_parser("bake", help="bake a perturbation onto a model (three.js JSON) at time t")
+    bake_parser.add_argument("--perturbation", required=True, help="a saved perturbation's id, or a .json file")
+    bake_parser.add_argument("--model", required=True, help="a three.js JSON model file")
+    bake_parser.add_argument("--t", type=float, default=0.0, help="time in seconds")
+    bake_parser.add_argument("--amplitude", type=float, default=1.0)
+    bake_parser.add_argument("--format", choices=["glb", "obj", "json"], help="default: from the output's extension")
+    bake_parser.add_argument("-o", "--output", required=True)
+    bake_parser.add_argument("--database")
+    bake_parser.set_defaults(run=bake_command)
+
+    shader_parser = commands.add_parser("shader", help="print a perturbation's shader")
+    shader_parser.add_argument("--perturbation", required=True, help="a saved perturbation's id, or a .json file")
+    shader_parser.add_argument("--target", choices=["three", "glsl", "godot"], default="glsl")
+    shader_parser.add_argument("-o", "--output")
+    shader_parser.add_argument("--database")
+    shader_parser.set_defaults(run=shader_command)
 
     args = parser.parse_args(argv)
     return args.run(args)

@@ -1,0 +1,42 @@
+import json
+
+import numpy as np
+import trimesh
+
+from shapebreeder.cli import main
+from shapebreeder.expr import numeric, validate_genome
+from shapebreeder.meshes import normalise, parse_model
+from shapebreeder.storage.samples import SAMPLES_DIR
+
+GENOME = {"mode": "axes", "trees": [["sin", "y"], 0.25, ["mul", "x", "t"]]}
+
+
+def test_bake_from_a_genome_file(tmp_path, capsys):
+    genome_file = tmp_path / "wave.json"
+    genome_file.write_text(json.dumps({"name": "wave", "genome": GENOME}))
+    out = tmp_path / "out.glb"
+    assert main(["bake", "--perturbation", str(genome_file), "--model", str(SAMPLES_DIR / "bunny.json"),
+                 "--t", "1.5", "-o", str(out)]) == 0
+    mesh = normalise(parse_model(json.loads((SAMPLES_DIR / "bunny.json").read_text())))
+    expected = mesh.vertices + numeric.displacement(validate_genome(GENOME), mesh.vertices, t=1.5)
+    loaded = trimesh.load(out, process=False, force="mesh")
+    np.testing.assert_allclose(loaded.vertices, expected, atol=2e-5)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_shader_to_stdout(tmp_path, capsys):
+    genome_file = tmp_path / "g.json"
+    genome_file.write_text(json.dumps(GENOME))
+    assert main(["shader", "--perturbation", str(genome_file), "--target", "godot"]) == 0
+    code = capsys.readouterr().out
+    assert code.startswith("shader_type spatial;") and "void vertex()" in code
+
+
+def test_shader_from_a_saved_id(tmp_path, capsys):
+    from shapebreeder.api import create_app
+
+    url = f"sqlite:///{tmp_path / 'cli.sqlite3'}"
+    client = create_app({"DATABASE_URL": url}).test_client()
+    saved = client.post("/api/perturbations", json={"name": "x", "genome": GENOME}).get_json()
+    assert main(["shader", "--perturbation", str(saved["id"]), "--target", "glsl", "--database", url]) == 0
+    assert capsys.readouterr().out.startswith("#version 300 es")
