@@ -9,8 +9,7 @@ import {
   Vector3,
   WebGLRenderer,
 } from 'three';
-import type { WebGLProgram } from 'three';
-import type { BufferGeometry, Material } from 'three';
+import type { BufferGeometry, Material, WebGLProgram } from 'three';
 import type { Individual } from './api';
 import { CameraRig } from './cameras';
 import { CELL_COUNT, layoutCells, toGlRect } from './layout';
@@ -53,6 +52,8 @@ export class Grid {
     this.renderer.debug.onShaderError = (gl, _program, vertexShader, fragmentShader) => {
       const log = [gl.getShaderInfoLog(vertexShader), gl.getShaderInfoLog(fragmentShader)].join('\n');
       if (this.compilingKey !== null) this.programErrors.set(this.compilingKey, shaderMessage(log));
+      // Every program is compiled and checked in compileCells first; this is a bug.
+      else console.error(`shapebreeder: a shader failed outside compileCells: ${log}`);
     };
     this.rig = new CameraRig(canvas, CELL_COUNT);
     this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
