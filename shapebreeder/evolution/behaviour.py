@@ -10,19 +10,27 @@ Nothing outlives the request: the server keeps no state between requests.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
 
+from ..expr import numeric
 from ..expr.numeric import clamp_displacement
 from ..expr.primitives import PRIMITIVES
 from .forest import CONSTANT, Forest
 from .samples import DTYPE, Samples
 
 Member = tuple[int, ...]  # the forest ids of one individual's trees
-BATCH = 256
+BATCH = 64  # rows of 10,000 float32: a batch stays in cache
 MAX_CACHED_BYTES = 256 * 2**20
-_FUNCTIONS = {name: primitive.numpy for name, primitive in PRIMITIVES.items()}
+# numeric may carry faster equivalents of the table's functions (checked against
+# the table there, and again in our tests); the table itself otherwise.
+_FUNCTIONS = dict(
+    getattr(numeric, "FUNCTIONS", None)
+    or getattr(numeric, "_FUNCTIONS", None)
+    or {name: primitive.numpy for name, primitive in PRIMITIVES.items()}
+)
 
 
 class Behaviours:
@@ -48,14 +56,19 @@ class Behaviours:
         self._bytes = 0
         self._references: np.ndarray | None = None
         self._scanned: dict[Member, tuple[float, float]] = {}
+        self._parts: dict[Member, list[np.ndarray]] = {}
+        self._stats: dict[Member, tuple[bool, float]] = {}
+        self._marginals: dict[tuple, np.ndarray] = {}
 
     # --- node values ----------------------------------------------------------
 
     def _ensure(self, roots: Sequence[int]) -> None:
         values = self._values
+        stack = [r for r in roots if r not in values]
+        if not stack:
+            return
         nodes = self.forest.nodes
         missing: set[int] = set()
-        stack = [r for r in roots if r not in values]
         while stack:
             ident = stack.pop()
             if ident in missing or ident in values:
@@ -87,63 +100,142 @@ class Behaviours:
         # offspring; past the budget, recomputing beats holding gigabytes.
         if self._bytes > MAX_CACHED_BYTES:
             self._values.clear()
+            self._parts.clear()
             self._bytes = 0
 
     # --- individuals -------------------------------------------------------------
 
-    def raw_batch(self, members: Sequence[Member]) -> np.ndarray:
-        """Unclamped displacements, shape (len(members), self.size), float32."""
-        self._ensure([root for member in members for root in member])
-        shape = self.samples.shape
-        values = self._values
-        count = len(members)
-        if self.mode == "axes":
-            out = np.empty((count, 3, *shape), dtype=DTYPE)
-            for row, member in zip(out, members):
-                for component, root in zip(row, member):
-                    component[...] = values[root]
-        elif self._with_normals:
-            out = np.empty((count, *shape, 3), dtype=DTYPE)
-            normals = self.samples.normals
-            with np.errstate(all="ignore"):
-                for row, member in zip(out, members):
-                    np.multiply(values[member[0]][..., None], normals, out=row)
-        else:
-            out = np.empty((count, *shape), dtype=DTYPE)
-            for row, member in zip(out, members):
-                row[...] = values[member[0]]
-        self._trim()
-        return out.reshape(count, -1)
+    def _clamped(self, member: Member) -> tuple[list[np.ndarray], bool, float]:
+        """Clamped component values of ``member`` in their own (small) broadcast
+        shapes, whether all were finite, and the largest |displacement|.
+
+        The clamp is elementwise, so it is applied before spreading a value over
+        every point: a tree that depends on x alone is clamped as ten numbers.
+        """
+        parts = self._parts.get(member)
+        if parts is not None:
+            return parts, *self._stats[member]
+        self._ensure(member)
+        limit = self.max_displacement
+        parts, finite, reach = [], True, 0.0
+        for root in member:
+            value = self._values[root]
+            high, low = float(value.max()), float(value.min())
+            if not (math.isfinite(high) and math.isfinite(low)):
+                finite = False
+                value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
+                high, low = float(value.max()), float(value.min())
+            if high > limit or low < -limit:  # most values need no clamping
+                value = np.minimum(np.maximum(value, -limit), limit)
+            parts.append(value)
+            reach = max(reach, min(limit, max(high, -low)))
+        self._parts[member] = parts
+        self._bytes += sum(part.nbytes for part in parts)
+        self._stats[member] = (finite, reach)
+        return parts, finite, reach
 
     def batch(self, members: Sequence[Member]) -> tuple[np.ndarray, np.ndarray]:
-        """(clamped displacements, whether each was finite at every sample)."""
-        raw = self.raw_batch(members)
-        finite = np.isfinite(raw).all(axis=1)
-        return clamp_displacement(raw, 1.0, self.max_displacement), finite
+        """(clamped displacements, shape (len(members), self.size), float32;
+        whether each was finite at every sample).  numeric.clamp_displacement's
+        rule: non-finite -> 0, then clamp each component to ±max_displacement."""
+        shape = self.samples.shape
+        count = len(members)
+        finite = np.ones(count, dtype=bool)
+        if self._with_normals:
+            self._ensure([root for member in members for root in member])
+            out = np.empty((count, *shape, 3), dtype=DTYPE)
+            with np.errstate(all="ignore"):
+                for row, member in zip(out, members):
+                    np.multiply(self._values[member[0]][..., None], self.samples.normals, out=row)
+            flat = out.reshape(count, -1)
+            finite = np.isfinite(flat).all(axis=1)
+            clamped = clamp_displacement(flat, 1.0, self.max_displacement)
+            self._trim()
+            return clamped, finite
+        self._ensure([root for member in members for root in member])
+        out = np.empty((count, len(members[0]) if count else 1, *shape), dtype=DTYPE)
+        for k, (row, member) in enumerate(zip(out, members)):
+            parts, finite[k], _ = self._clamped(member)
+            for component, part in zip(row, parts):
+                component[...] = part
+        self._trim()
+        return out.reshape(count, -1), finite
 
     def features(self, member: Member) -> np.ndarray:
         return self.batch([member])[0][0]
 
     def scan(self, members: Sequence[Member], references: np.ndarray | None):
         """For each member: (squared distance to the nearest reference row, or
-        inf without references; largest |displacement|, or -1 if not finite)."""
+        inf without references; largest |displacement|, or -1 if not finite).
+
+        ``references`` are rows of ``batch`` (the picks' clamped displacements).
+        """
         if references is not self._references:
             # Results hold for one set of references: within a request, every
             # generation is scored against the same picks.
             self._references = references
             self._scanned = {}
+            self._marginals = {}
         scanned = self._scanned
         todo = list(dict.fromkeys(m for m in members if m not in scanned))
+        if self._with_normals:
+            self._scan_rows(todo, references)
+        else:
+            self._scan_parts(todo, references)
+        pairs = [scanned[m] for m in members]
+        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+    def _scan_parts(self, todo: list[Member], references: np.ndarray | None) -> None:
+        # Without materialising a row per member: a clamped part c that depends on
+        # a few variables is constant along the other axes, so over all points
+        #   sum (c - g)^2 = repeats * sum(c^2) - 2 sum(c * G) + sum(g^2),
+        # with G the reference g summed over those axes (computed once per shape).
+        # Most members depend on fewer than four variables, so this costs a few
+        # small dot products each.  float64 sums: no cancellation trouble.
+        shape = self.samples.shape
+        count = self.samples.count
+        components = len(todo[0]) if todo else 1
+        refs = [] if references is None else [r.reshape(components, *shape).astype(np.float64) for r in references]
+        totals = [float(np.vdot(g, g)) for g in refs]
+        self._ensure([root for member in todo for root in member])
+        scanned = self._scanned
+        for member in todo:
+            parts, finite, reach = self._clamped(member)
+            nearest = math.inf
+            if refs:
+                squares = 0.0
+                cross = [0.0] * len(refs)
+                for k, part in enumerate(parts):
+                    flat = part.astype(np.float64).reshape(-1)
+                    squares += float(flat @ flat) * (count // max(1, flat.size))
+                    for j in range(len(refs)):
+                        cross[j] += float(flat @ self._marginal(j, k, part.shape, refs[j][k]))
+                nearest = min(max(0.0, squares - 2.0 * c + t) for c, t in zip(cross, totals)) * self.weight
+            scanned[member] = (nearest, reach if finite else -1.0)
+        self._trim()
+
+    def _marginal(self, j: int, k: int, part_shape: tuple, reference: np.ndarray) -> np.ndarray:
+        key = (j, k, part_shape)
+        found = self._marginals.get(key)
+        if found is None:
+            full = self.samples.shape
+            own = part_shape if len(part_shape) == len(full) else (1,) * len(full)
+            axes = tuple(a for a, n in enumerate(own) if n == 1 and full[a] != 1)
+            found = self._marginals[key] = reference.sum(axis=axes, keepdims=True).reshape(-1)
+        return found
+
+    def _scan_rows(self, todo: list[Member], references: np.ndarray | None) -> None:
+        scanned = self._scanned
+        buffer = np.empty((BATCH, self.size), dtype=DTYPE)
         for start in range(0, len(todo), BATCH):
             chunk = todo[start : start + BATCH]
             clamped, finite = self.batch(chunk)
             reach = np.where(finite, np.abs(clamped).max(axis=1, initial=0.0), -1.0)
             nearest = np.full(len(chunk), np.inf)
             if references is not None:
+                difference = buffer[: len(chunk)]
                 for reference in references:
-                    difference = clamped - reference
+                    np.subtract(clamped, reference, out=difference)
                     distance = np.einsum("ij,ij->i", difference, difference, dtype=np.float64)
                     np.minimum(nearest, distance * self.weight, out=nearest)
             scanned.update(zip(chunk, zip(nearest.tolist(), reach.tolist())))
-        pairs = [scanned[m] for m in members]
-        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])

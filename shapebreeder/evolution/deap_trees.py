@@ -29,13 +29,12 @@ PRIMITIVE_NODES: tuple[gp.Primitive, ...] = tuple(PSET.primitives[PSET.ret])
 VARIABLE_NODES: dict[str, gp.Terminal] = {t.value: t for t in PSET.terminals[PSET.ret]}
 PRIMITIVE_BY_NAME: dict[str, gp.Primitive] = {p.name: p for p in PRIMITIVE_NODES}
 
-if not hasattr(creator, "ShapebreederFitness"):
-    # Fitness is a distance to the nearest pick: smaller is better.
-    creator.create("ShapebreederFitness", base.Fitness, weights=(-1.0,))
-    # One genome under variation: a list of PrimitiveTrees (one, or three for axes).
-    creator.create("ShapebreederGenome", list, fitness=creator.ShapebreederFitness)
+if not hasattr(creator, "ShapebreederGenome"):
+    # One genome under variation: a list of PrimitiveTrees (one, or three for
+    # axes).  No DEAP Fitness on it: selection reads a plain list of distances
+    # (10,000 Fitness objects per generation cost more than the rest of a step).
+    creator.create("ShapebreederGenome", list)
 
-Fitness = creator.ShapebreederFitness
 GenomeTrees = creator.ShapebreederGenome
 
 

@@ -52,25 +52,29 @@ class _Run:
 
     def vary(self, parents: list[Member]) -> list[Member]:
         """DEAP's varAnd: pairs cross with probability ``crossover``, then each
-        mutates with probability ``mutation``; untouched ones are copies."""
+        mutates with probability ``mutation``; untouched ones are copies.  Every
+        operator's children go through the static height limit."""
         toolbox, rng, converter = self.toolbox, self.rng, self.converter
+        heights = self.forest.heights
+        height = lambda member: max(heights[root] for root in member)  # noqa: E731
         offspring = list(parents)
-        trees: list[GenomeTrees | None] = [None] * len(offspring)
 
-        def genome(k: int) -> GenomeTrees:
-            if trees[k] is None:
-                trees[k] = GenomeTrees(converter.primitive_tree(root) for root in offspring[k])
-            return trees[k]
+        def genome(member: Member) -> GenomeTrees:
+            return GenomeTrees(converter.primitive_tree(root) for root in member)
+
+        def roots(trees: GenomeTrees) -> Member:
+            return tuple(converter.root(tree) for tree in trees)
 
         for k in range(1, len(offspring), 2):
             if rng.random() < self.params.crossover:
-                trees[k - 1], trees[k] = toolbox.mate(genome(k - 1), genome(k))
+                pair = offspring[k - 1], offspring[k]
+                children = [roots(g) for g in toolbox.mate(genome(pair[0]), genome(pair[1]))]
+                offspring[k - 1], offspring[k] = toolbox.limit(children, pair, height)
         for k in range(len(offspring)):
             if rng.random() < self.params.mutation:
-                (trees[k],) = toolbox.mutate(genome(k))
-        for k, varied in enumerate(trees):
-            if varied is not None:
-                offspring[k] = tuple(converter.root(tree) for tree in varied)
+                parent = offspring[k]
+                (child,) = [roots(g) for g in toolbox.mutate(genome(parent))]
+                (offspring[k],) = toolbox.limit([child], [parent], height)
         return offspring
 
     def showcase(self, members: list[Member], forced: list[int], ranked: Sequence[int], reach) -> Showcase:

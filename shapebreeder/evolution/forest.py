@@ -47,15 +47,22 @@ class Forest:
         """Id of the node with record ``key`` (children already in the forest)."""
         ident = self._index.get(key)
         if ident is None:
-            ident = len(self.nodes)
-            self._index[key] = ident
-            self.nodes.append(key)
-            if len(key) == 1 or key[0] == CONSTANT:
-                self.heights.append(0)
-                self.sizes.append(1)
-            else:
-                self.heights.append(1 + max(self.heights[c] for c in key[1:]))
-                self.sizes.append(1 + sum(self.sizes[c] for c in key[1:]))
+            ident = self._append(key)
+        return ident
+
+    def _append(self, key: tuple) -> int:
+        ident = len(self.nodes)
+        self._index[key] = ident
+        self.nodes.append(key)
+        if len(key) == 1 or key[0] == CONSTANT:
+            self.heights.append(0)
+            self.sizes.append(1)
+        elif len(key) == 2:
+            self.heights.append(1 + self.heights[key[1]])
+            self.sizes.append(1 + self.sizes[key[1]])
+        else:
+            self.heights.append(1 + max(self.heights[c] for c in key[1:]))
+            self.sizes.append(1 + sum(self.sizes[c] for c in key[1:]))
         return ident
 
     def add(self, tree: Tree) -> int:
@@ -117,11 +124,17 @@ class Forest:
         """A new forest holding only what ``roots`` reach, and the old -> new id map."""
         fresh = Forest()
         mapping: dict[int, int] = {}
-        for ident in sorted(self.closure(roots)):
-            key = self.nodes[ident]
+        nodes, heights, sizes = self.nodes, self.heights, self.sizes
+        for new, ident in enumerate(sorted(self.closure(roots))):
+            key = nodes[ident]
             if len(key) > 1 and key[0] != CONSTANT:
-                key = (key[0], *(mapping[c] for c in key[1:]))
-            mapping[ident] = fresh.node(key)
+                key = (key[0], *[mapping[c] for c in key[1:]])
+            mapping[ident] = new
+            fresh.nodes.append(key)
+            fresh.heights.append(heights[ident])
+            fresh.sizes.append(sizes[ident])
+        # Keys are distinct already (they were in this forest): index them at once.
+        fresh._index = dict(zip(fresh.nodes, range(len(fresh.nodes))))
         return fresh, mapping
 
     # --- JSON: one entry per node; a number is a constant, a string a variable,

@@ -14,7 +14,6 @@ side by side, nearly the same lines), taking the generator as an argument.
 from __future__ import annotations
 
 import random
-from functools import wraps
 from typing import Callable, Sequence
 
 from deap import base, gp
@@ -88,23 +87,16 @@ def mut_uniform(tree: gp.PrimitiveTree, expr: Callable[[], list], rng: random.Ra
     return (tree,)
 
 
-def static_limit(key: Callable, max_value: int, rng: random.Random, clone: Callable):
-    """gp.staticLimit: an offspring over ``max_value`` is replaced by a copy of one
-    of the operator's arguments (its parents), chosen at random."""
+def static_limit(children: Sequence, parents: Sequence, height: Callable[[object], int], max_value: int, rng: random.Random) -> list:
+    """gp.staticLimit's rule: a child higher than ``max_value`` is replaced by one
+    of the operator's parents (as they were before it ran), chosen at random.
 
-    def decorator(func):
-        @wraps(func)
-        def wrapper(*args, **kwargs):
-            keep = [clone(arg) for arg in args]
-            offspring = list(func(*args, **kwargs))
-            for index, child in enumerate(offspring):
-                if key(child) > max_value:
-                    offspring[index] = rng.choice(keep)
-            return offspring
-
-        return wrapper
-
-    return decorator
+    DEAP's decorator deep-copies every argument before every operator in case a
+    child is over the limit; here the parents are forest ids (immutable, free to
+    keep) and heights are read from the forest, so the check costs nothing when,
+    as usual, no child is over.
+    """
+    return [rng.choice(parents) if height(child) > max_value else child for child in children]
 
 
 def sel_tournament(fitness: Sequence[float], k: int, tournsize: int, rng: random.Random) -> list[int]:
@@ -113,11 +105,11 @@ def sel_tournament(fitness: Sequence[float], k: int, tournsize: int, rng: random
     first drawn on a tie, as DEAP's ``max`` over minimising fitness."""
     size = len(fitness)
     chosen = []
-    randbelow = rng.randrange
+    draw = rng.random  # int(random() * size): uniform for any population size here
     for _ in range(k):
-        best = randbelow(size)
+        best = int(draw() * size)
         for _ in range(tournsize - 1):
-            aspirant = randbelow(size)
+            aspirant = int(draw() * size)
             if fitness[aspirant] < fitness[best]:
                 best = aspirant
         chosen.append(best)
@@ -125,18 +117,6 @@ def sel_tournament(fitness: Sequence[float], k: int, tournsize: int, rng: random
 
 
 # --- genomes: one PrimitiveTree per tree of the mode ---------------------------
-
-
-def clone_genome(genome: GenomeTrees) -> GenomeTrees:
-    """A copy sharing the (immutable) node objects, like PrimitiveTree.__deepcopy__."""
-    copy = GenomeTrees(gp.PrimitiveTree(tree) for tree in genome)
-    if genome.fitness.valid:
-        copy.fitness.values = genome.fitness.values
-    return copy
-
-
-def genome_height(genome: GenomeTrees) -> int:
-    return max(tree.height for tree in genome)
 
 
 def mate_genomes(genome1: GenomeTrees, genome2: GenomeTrees, rng: random.Random):
@@ -162,8 +142,6 @@ def make_toolbox(params: Params, rng: random.Random) -> base.Toolbox:
     toolbox.register("select", sel_tournament, tournsize=params.tournament, rng=rng)
     toolbox.register("mate", mate_genomes, rng=rng)
     toolbox.register("mutate", mutate_genome, expr=toolbox.expr_mut, rng=rng)
-    limit = static_limit(genome_height, params.height_limit, rng, clone_genome)
-    toolbox.decorate("mate", limit)
-    toolbox.decorate("mutate", limit)
+    # gp.staticLimit on both, applied by the engine to forest ids (see static_limit).
+    toolbox.register("limit", static_limit, max_value=params.height_limit, rng=rng)
     return toolbox
-

@@ -1,0 +1,238 @@
+"""Benchmark: one generation step of shapebreeder's engine against the paper's way.
+
+Run alone: ``.venv/bin/python bench/step.py`` (``--quick`` for a smoke run).
+
+(a) The prototype way, as the paper describes it: DEAP with ``gp.compile`` to a
+    Python function per individual, fitness a Python loop over the 10,000 points
+    of the 10 x 10 x 10 x 10 grid (the pick's values precomputed), DEAP's own
+    selTournament / varAnd (cxOnePoint, mutUniform, staticLimit 17), and the
+    offspring with invalid fitness evaluated the same way.
+(b) shapebreeder.evolution.step: the same step (score the population against
+    the pick, select, vary, score the offspring, choose the nine shown).
+
+Both start from a population evolved for a few steps (the first generation's
+trees are smaller than later ones).  Every figure is the best of a few repeats:
+the machine is shared, and the best run is the one least disturbed.  Also: the
+engine's evaluation alone, DEAP's variation alone, a population of 10,000, and
+State JSON for that population.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import operator
+import random
+import sys
+import time
+
+from deap import base, creator, gp, tools
+
+from shapebreeder.evolution import Params, State, start, step
+from shapebreeder.evolution.engine import _Run
+from shapebreeder.evolution.fitness import nearest_pick
+from shapebreeder.expr.primitives import PROTECTION_EPSILON
+
+STEP_RATIO_TARGET = 100.0
+EVALUATION_RATIO_TARGET = 150.0
+BIG_STEP_TARGET = 0.6  # seconds, population 10,000
+GRID = [-10.0 + 20.0 * k / 9 for k in range(10)]
+POINTS = [(x, y, z, t) for x in GRID for y in GRID for z in GRID for t in GRID]
+MAX_DISPLACEMENT = 5.0
+
+
+def best_of(repeats: int, func) -> float:
+    times = []
+    for _ in range(repeats):
+        began = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - began)
+    return min(times)
+
+
+# --- (a) the prototype ---------------------------------------------------------
+
+
+def _div(a, b):
+    return 1.0 if abs(b) < PROTECTION_EPSILON else a / b
+
+
+def _log(a):
+    return 0.0 if abs(a) < PROTECTION_EPSILON else math.log(abs(a))
+
+
+def prototype_pset() -> gp.PrimitiveSet:
+    pset = gp.PrimitiveSet("prototype", 4)
+    for name, func, arity in (
+        ("add", operator.add, 2), ("sub", operator.sub, 2), ("mul", operator.mul, 2), ("div", _div, 2),
+        ("neg", operator.neg, 1), ("ceil", math.ceil, 1), ("floor", math.floor, 1),
+        ("sqrt", lambda a: math.sqrt(abs(a)), 1), ("log", _log, 1), ("sin", math.sin, 1), ("cos", math.cos, 1),
+    ):  # fmt: skip
+        pset.addPrimitive(func, arity, name=name)
+    pset.renameArguments(ARG0="x", ARG1="y", ARG2="z", ARG3="t")
+    pset.addEphemeralConstant("bench_constant", lambda: random.uniform(-1, 1))
+    return pset
+
+
+def prototype_values(func) -> list[float]:
+    out = []
+    for point in POINTS:
+        try:
+            value = float(func(*point))
+        except (OverflowError, ValueError, ZeroDivisionError):
+            value = 0.0
+        if not math.isfinite(value):
+            value = 0.0
+        out.append(max(-MAX_DISPLACEMENT, min(MAX_DISPLACEMENT, value)))
+    return out
+
+
+def prototype_fitness(individual, pset, pick_values) -> tuple[float]:
+    values = prototype_values(gp.compile(individual, pset))
+    return (3.0 * sum((a - b) ** 2 for a, b in zip(values, pick_values)),)
+
+
+def prototype_toolbox(pset):
+    if not hasattr(creator, "BenchFitness"):
+        creator.create("BenchFitness", base.Fitness, weights=(-1.0,))
+        creator.create("BenchTree", gp.PrimitiveTree, fitness=creator.BenchFitness)
+    toolbox = base.Toolbox()
+    toolbox.register("expr", gp.genHalfAndHalf, pset=pset, min_=1, max_=4)
+    toolbox.register("individual", tools.initIterate, creator.BenchTree, toolbox.expr)
+    toolbox.register("select", tools.selTournament, tournsize=3)
+    toolbox.register("mate", gp.cxOnePoint)
+    toolbox.register("expr_mut", gp.genFull, min_=0, max_=2)
+    toolbox.register("mutate", gp.mutUniform, expr=toolbox.expr_mut, pset=pset)
+    limit = gp.staticLimit(key=operator.attrgetter("height"), max_value=17)
+    toolbox.decorate("mate", limit)
+    toolbox.decorate("mutate", limit)
+    return toolbox
+
+
+def prototype_population(size: int, steps: int):
+    from deap import algorithms
+
+    random.seed(7)
+    pset = prototype_pset()
+    toolbox = prototype_toolbox(pset)
+    population = [toolbox.individual() for _ in range(size)]
+    for _ in range(steps):  # grow the trees to later-generation sizes (random selection)
+        population = algorithms.varAnd(population, toolbox, 0.5, 0.1)
+    return pset, toolbox, population
+
+
+def prototype_step(pset, toolbox, population, sample: int | None):
+    """One step; with ``sample``, only that many evaluations are run and the
+    evaluation time is scaled up to the whole count (for --quick)."""
+    from deap import algorithms
+
+    pick = population[0]
+    pick_values = prototype_values(gp.compile(pick, pset))
+    evaluated = [0, 0.0]
+
+    def evaluate(individuals):
+        todo = [ind for ind in individuals if not ind.fitness.valid]
+        run = todo if sample is None else todo[:sample]
+        began = time.perf_counter()
+        for ind in run:
+            ind.fitness.values = prototype_fitness(ind, pset, pick_values)
+        spent = time.perf_counter() - began
+        for ind in todo[len(run) :]:
+            ind.fitness.values = (1.0,)
+        evaluated[0] += len(todo)
+        evaluated[1] += spent * (len(todo) / max(1, len(run)))
+
+    for ind in population:
+        del ind.fitness.values
+    began = time.perf_counter()
+    evaluate(population)
+    score_time = evaluated[1]
+    offspring = toolbox.select(population[1:], len(population) - 1)
+    offspring = algorithms.varAnd(offspring, toolbox, 0.5, 0.1)
+    evaluate(offspring)
+    other = time.perf_counter() - began - (evaluated[1] if sample is None else 0)
+    if sample is not None:
+        other = time.perf_counter() - began
+        other -= sum(0 for _ in ())  # wall time already includes the sampled evaluations
+    return {"step": (other if sample is None else other) + (evaluated[1] if sample is None else evaluated[1]),
+            "evaluation": evaluated[1], "population_evaluation": score_time, "evaluated": evaluated[0]}
+
+
+# --- (b) the engine ------------------------------------------------------------
+
+
+def evolved_state(population: int, steps: int, seed: int = 7) -> State:
+    state = start(Params.from_json({"population": population, "seed": seed}))
+    for _ in range(steps):
+        state = step(state, [state.shown_ids[1]])
+    return state
+
+
+def engine_breakdown(state: State, repeats: int) -> dict:
+    pick = [state.shown_ids[1]]
+    whole = best_of(repeats, lambda: step(state, pick))
+    members = state.members
+    pick_member = [state.members[state.ids.index(pick[0])]]
+
+    def evaluation():
+        run = _Run(state.params, state.forest.copy(), state.random_state, None)
+        nearest_pick("paper", run.behaviours, members, pick_member)
+
+    def variation():
+        run = _Run(state.params, state.forest.copy(), state.random_state, None)
+        fitness = list(range(len(members)))
+        run.vary([members[k] for k in run.toolbox.select(fitness, len(members) - 1)])
+
+    return {"step": whole, "evaluation": best_of(repeats, evaluation), "variation": best_of(repeats, variation)}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smoke run: sampled prototype, fewer repeats")
+    args = parser.parse_args()
+    repeats = 2 if args.quick else 7
+    growth = 3 if args.quick else 10
+
+    pset, toolbox, population = prototype_population(100, growth)
+    proto = prototype_step(pset, toolbox, population, sample=10 if args.quick else None)
+    state = evolved_state(100, growth)
+    ours = engine_breakdown(state, repeats)
+    sizes = [sum(state.forest.sizes[r] for r in m) for m in state.members]
+    print(f"population 100, mean tree size {sum(sizes) / len(sizes):.1f} nodes (engine), "
+          f"{sum(len(i) for i in population) / len(population):.1f} (prototype)")  # fmt: skip
+    if args.quick:
+        print("(--quick: the prototype's evaluations are timed on 10 individuals and scaled)")
+    print(f"{'':28}{'prototype':>12}{'engine':>12}{'ratio':>10}")
+    step_ratio = proto["step"] / ours["step"]
+    eval_ratio = proto["population_evaluation"] / ours["evaluation"]
+    print(f"{'whole step':28}{proto['step'] * 1e3:10.1f}ms{ours['step'] * 1e3:10.2f}ms{step_ratio:9.0f}x")
+    print(f"{'evaluation of population':28}{proto['population_evaluation'] * 1e3:10.1f}ms"
+          f"{ours['evaluation'] * 1e3:10.2f}ms{eval_ratio:9.0f}x")  # fmt: skip
+    print(f"{'variation (select + vary)':28}{'':>12}{ours['variation'] * 1e3:10.2f}ms"
+          f"{ours['variation'] / ours['step']:9.0%} of step")  # fmt: skip
+
+    big = evolved_state(10_000, 1 if args.quick else 3)
+    big_times = engine_breakdown(big, 1 if args.quick else 3)
+    print(f"population 10,000: step {big_times['step']:.3f} s (target < {BIG_STEP_TARGET} s), "
+          f"evaluation {big_times['evaluation']:.3f} s, variation {big_times['variation']:.3f} s, "
+          f"{len(big.forest)} distinct nodes")  # fmt: skip
+    text = json.dumps(big.to_json())
+    dump = best_of(repeats, lambda: json.dumps(big.to_json()))
+    load = best_of(repeats, lambda: State.from_json(json.loads(text)))
+    print(f"State JSON, population 10,000: {len(text) / 1e6:.2f} MB, to_json+dumps {dump * 1e3:.1f} ms, "
+          f"loads+from_json {load * 1e3:.1f} ms")  # fmt: skip
+
+    failed = []
+    if step_ratio < STEP_RATIO_TARGET:
+        failed.append(f"whole step {step_ratio:.0f}x < {STEP_RATIO_TARGET:.0f}x")
+    if eval_ratio < EVALUATION_RATIO_TARGET:
+        failed.append(f"evaluation {eval_ratio:.0f}x < {EVALUATION_RATIO_TARGET:.0f}x")
+    if big_times["step"] > BIG_STEP_TARGET:
+        failed.append(f"10,000 step {big_times['step']:.2f} s > {BIG_STEP_TARGET} s")
+    print("targets met" if not failed else "targets missed: " + "; ".join(failed))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

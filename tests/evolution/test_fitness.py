@@ -1,0 +1,107 @@
+import numpy as np
+import pytest
+
+from shapebreeder.evolution import start, step
+from shapebreeder.evolution.behaviour import Behaviours
+from shapebreeder.evolution.fitness import nearest_pick, tree_distances
+from shapebreeder.evolution.forest import Forest
+from shapebreeder.evolution.samples import MAX_MODEL_SAMPLES, model_samples, paper_grid
+from shapebreeder.expr import validate_genome
+from shapebreeder.expr.numeric import displacement
+
+from .conftest import small_params, sphere_model
+
+TREES = [
+    "x", ["sin", ["mul", "y", "t"]], ["div", "z", ["sub", "x", "x"]], ["mul", 3.0, ["cos", "t"]],
+    ["log", ["add", "x", "y"]], 0.5, ["floor", ["mul", "z", "t"]], ["mul", ["mul", "x", "x"], ["mul", "y", "y"]],
+]  # fmt: skip
+
+
+def members(forest, mode):
+    width = 3 if mode == "axes" else 1
+    return [tuple(forest.add(TREES[(k + j) % len(TREES)]) for j in range(width)) for k in range(len(TREES))]
+
+
+def expected(forest, member, mode, samples):
+    """Clamped displacement by expr.numeric, for comparison."""
+    genome = validate_genome({"mode": mode, "trees": [forest.tree(r) for r in member]})
+    shape = samples.shape
+    v = {name: np.broadcast_to(a, shape) for name, a in samples.variables.items()}
+    points = np.stack([v["x"], v["y"], v["z"]], axis=-1)
+    normals = None if samples.normals is None else np.broadcast_to(samples.normals, (*shape, 3))
+    if mode == "normal" and normals is None:
+        normals = np.broadcast_to(np.array([1.0, 0.0, 0.0], dtype=np.float32), (*shape, 3))
+    return displacement(genome, points, v["t"], normals, dtype=np.float32)
+
+
+@pytest.mark.parametrize("mode", ["uniform", "axes", "normal"])
+@pytest.mark.parametrize("where", ["grid", "model"])
+def test_distances_agree_with_expr_numeric(mode, where):
+    samples = paper_grid() if where == "grid" else model_samples(sphere_model())
+    forest = Forest()
+    population = members(forest, mode)
+    behaviours = Behaviours(forest, samples, mode, 5.0)
+    picks = population[1:3]
+    references = np.stack([behaviours.features(p) for p in picks])
+    nearest, reach = behaviours.scan(population, references)
+    truth = [expected(forest, m, mode, samples) for m in population]
+    truth_picks = [expected(forest, p, mode, samples) for p in picks]
+    for k, value in enumerate(truth):
+        if mode == "normal" and samples.normals is None:
+            value = value[..., :1]  # f along a unit normal: one component
+            refs = [p[..., :1] for p in truth_picks]
+        else:
+            refs = truth_picks
+        want = min(((value.astype(np.float64) - p) ** 2).sum() for p in refs)
+        if mode == "uniform":
+            assert behaviours.weight == 3.0
+        assert nearest[k] == pytest.approx(want, rel=1e-5, abs=1e-3)
+        assert reach[k] == pytest.approx(float(np.abs(value).max()), rel=1e-6)
+    assert nearest[1] == pytest.approx(0.0, abs=1e-3) and nearest[2] == pytest.approx(0.0, abs=1e-3)
+
+
+def test_grid_is_the_papers():
+    grid = paper_grid()
+    assert grid.count == 10_000
+    assert grid.variables["x"].min() == -10 and grid.variables["t"].max() == 10
+
+
+def test_model_samples_are_deterministic_and_bounded():
+    model = sphere_model(20_000)
+    first, second = model_samples(model), model_samples(model)
+    assert first.count <= MAX_MODEL_SAMPLES
+    assert first.shape[1] == 3  # t = 0, 1.5, 3
+    assert np.array_equal(first.variables["x"], second.variables["x"])
+
+
+def test_tree_edit_distance():
+    forest = Forest()
+    x, sin_x, sin_y, half, near = (forest.add(t) for t in ("x", ["sin", "x"], ["sin", "y"], 0.5, 0.25))
+    distances = tree_distances(forest, [(x,), (sin_x,), (sin_y,), (half,)], [(sin_x,)])
+    assert distances.tolist() == [1.0, 0.0, 1.0, 2.0]
+    # Nudging a constant costs its change, capped at 1.
+    assert tree_distances(forest, [(half,)], [(near,)]).tolist() == [0.25]
+
+
+@pytest.mark.parametrize("method", ["paper", "model", "tree"])
+def test_every_fitness_method_evolves(method, model):
+    state = start(small_params(fitness=method), model=model)
+    pick = state.shown_ids[2]
+    after = step(state, [pick], generations=2, model=model)
+    assert after.shown_ids[0] == pick and len(after.shown) == 9
+
+
+@pytest.mark.parametrize("method", ["paper", "tree"])
+def test_offspring_move_towards_the_pick(method):
+    state = start(small_params(fitness=method, population=60))
+    pick = state.shown_ids[0]
+    forest_members = state.members
+    after = step(state, [pick], generations=6)
+    run_forest = after.forest
+    behaviours = Behaviours(run_forest, paper_grid(), "uniform", 5.0)
+    pick_member = after.members[after.ids.index(pick)]
+    before_forest = state.forest
+    before = Behaviours(before_forest, paper_grid(), "uniform", 5.0)
+    old, _ = nearest_pick("paper", before, forest_members, [state.members[state.ids.index(pick)]])
+    new, _ = nearest_pick("paper", behaviours, after.members, [pick_member])
+    assert np.median(new) < np.median(old)
