@@ -9,7 +9,7 @@ from flask import Flask, send_from_directory
 
 from ..storage.db import Database, default_url
 from ..storage.migrate import upgrade
-from . import evolutions, meta, models, perturbations
+from . import docs, evolutions, meta, models, perturbations
 from .problems import Problem, register_error_handlers
 from .security import register_security_headers
 
@@ -32,7 +32,7 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
         upgrade(database)
     app.extensions["shapebreeder.database"] = database
 
-    for blueprint in (meta.bp, evolutions.bp, perturbations.bp, models.bp):
+    for blueprint in (meta.bp, docs.bp, evolutions.bp, perturbations.bp, models.bp):
         app.register_blueprint(blueprint, url_prefix="/api")
     register_error_handlers(app)
     register_security_headers(app)
