@@ -42,7 +42,7 @@ def list_models(query: PageQuery):
 def get_model(model_id: str):
     row = store.get(database(), model_id)
     # The geometry is stored as JSON text: splice it instead of parsing megabytes.
-    head = json.dumps({k: (v.isoformat() if hasattr(v, "isoformat") else v) for k, v in summary(row).items()})
+    head = ModelSummary(**summary(row)).model_dump_json()
     body = head[:-1] + ', "model": ' + row.geometry + "}"
     response = Response(body, mimetype="application/json")
     response.headers["Cache-Control"] = "public, max-age=3600"
