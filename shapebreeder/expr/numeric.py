@@ -3,81 +3,370 @@
 Each distinct subtree is evaluated once over all points (hash-consing: a subtree is
 keyed by its name and its children's keys, so a population that shares subtrees
 shares work), and the variables may be given as arrays along separate broadcast axes
-(the paper's sample grid: x, y, z, t each along its own axis), so a node that
-depends only on ``x`` costs ten values, not ten thousand.
+(the paper's sample grid: x, y, z, t each along its own axis, see ``grid_variables``),
+so a node that depends only on ``x`` costs ten values, not ten thousand.
+
+For a whole population, ``Evaluator.squared_distances`` gives every tree's
+least-squares distance to reference displacements without materialising one
+full array per tree, and ``Evaluator.evaluate_many`` stacks the values of a batch.
 """
 
 from __future__ import annotations
 
-from typing import Mapping
+import math
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .primitives import PRIMITIVES, VARIABLES
+from .primitives import PRIMITIVES, PROTECTION_EPSILON, SATURATION, VARIABLES
 from .tree import Genome, Tree
 
 DEFAULT_MAX_DISPLACEMENT = 5.0  # half the normalised model's extent
+DEFAULT_MAX_CACHED_BYTES = 256 * 2**20
+
+
+def grid_variables(n: int = 10, low: float = -10.0, high: float = 10.0, dtype=np.float64) -> dict[str, np.ndarray]:
+    """The sample grid: ``n`` evenly spaced values of x, y, z, t over [low, high].
+
+    Each variable lies along its own axis (x has shape (n, 1, 1, 1), t (1, 1, 1, n)),
+    so together they broadcast to the n**4 points in C order of (x, y, z, t).
+    """
+    axis = np.linspace(low, high, n, dtype=dtype)
+    return {name: axis.reshape([n if i == k else 1 for k in range(len(VARIABLES))]) for i, name in enumerate(VARIABLES)}
+
+
+# Faster equivalents of the table's functions, for the evaluator's inner loop.
+# The same results (see _agrees_with_table), fewer numpy calls: they run inside
+# the evaluator's errstate and set none of their own; they pay for np.where only
+# when some element is actually small, which on the sample grid is rare; and a
+# scalar (a constant subtree) takes a plain comparison.  A result may have a
+# smaller shape than its arguments' broadcast (1.0 for a small constant divisor):
+# values only need to broadcast to the points.
+
+
+def _saturate(value):
+    return np.minimum(np.maximum(value, -SATURATION), SATURATION)
+
+
+def _multiply(a, b):
+    return _saturate(np.multiply(a, b))
+
+
+def _divide(a, b):
+    if b.ndim == 0:
+        return b.dtype.type(1.0) if abs(b) < PROTECTION_EPSILON else _saturate(a / b)
+    quotient = _saturate(np.divide(a, b))
+    small = np.less(np.abs(b), PROTECTION_EPSILON)
+    if np.count_nonzero(small):
+        quotient = np.where(small, np.ones((), quotient.dtype), quotient)
+    return quotient
+
+
+def _log(a):
+    magnitude = np.abs(a)
+    if magnitude.ndim == 0:
+        return magnitude.dtype.type(0.0) if magnitude < PROTECTION_EPSILON else np.log(magnitude)
+    value = np.log(magnitude)
+    small = np.less(magnitude, PROTECTION_EPSILON)
+    if np.count_nonzero(small):
+        value = np.where(small, np.zeros((), value.dtype), value)
+    return value
+
+
+def _sqrt(a):
+    return np.sqrt(np.abs(a))
+
+
+_EDGE_VALUES = (0.0, -0.0, 1e-7, -9.9e-7, 1e-6, -1e-6, 0.5, -2.0, 7.0, 1e19, -1e21, 1e30, math.inf, -math.inf, math.nan)
+
+
+def _agrees_with_table(name: str, fast: Callable[..., np.ndarray]) -> bool:
+    """Whether ``fast`` gives the table's values and dtype on edge cases, as arrays and scalars."""
+    reference = PRIMITIVES[name].numpy
+    arity = PRIMITIVES[name].arity
+    for dtype in (np.float32, np.float64):
+        column = np.array(_EDGE_VALUES, dtype=dtype)
+        scalars = [dtype(v) for v in _EDGE_VALUES]
+        if arity == 1:
+            cases = [(column,), *((v,) for v in scalars)]
+        else:
+            cases = [(column[:, None], column[None, :]), *((column, v) for v in scalars)]
+            cases += [(u, v) for u in scalars[6:] for v in scalars]  # constant subtrees: scalar by scalar
+        for args in cases:
+            with np.errstate(all="ignore"):
+                expected = np.asarray(reference(*args))
+                got = np.asarray(fast(*args))
+            if got.dtype != expected.dtype or not np.array_equal(
+                np.broadcast_to(got, expected.shape), expected, equal_nan=True
+            ):
+                return False
+    return True
+
+
+# A fast function is used only where it agrees with the table: if the table
+# changes, the evaluator falls back to the table's own function, slower but
+# never different (tests/expr/test_numeric_speed_shapes.py says which).
+_FAST: dict[str, Callable[..., np.ndarray]] = {"mul": _multiply, "div": _divide, "log": _log, "sqrt": _sqrt}
+_FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {name: primitive.numpy for name, primitive in PRIMITIVES.items()}
+_FUNCTIONS.update({name: fast for name, fast in _FAST.items() if name in PRIMITIVES and _agrees_with_table(name, fast)})
 
 
 class Evaluator:
     """Evaluates trees over fixed variable arrays, caching shared subtrees.
 
-    ``variables`` maps x, y, z, t to arrays that broadcast together.  The cache is
-    bounded by ``max_cached`` arrays; past that it is cleared (trees of one
-    population share most of their subtrees early, so a simple reset is enough).
+    ``variables`` maps x, y, z, t to arrays that broadcast together.  The cache
+    lives as long as the evaluator, so every tree of a population (and of the next
+    generation, which shares most of its subtrees) reuses it.  It is bounded by
+    ``max_cached`` arrays and ``max_cached_bytes``; past either it is cleared
+    between two trees (a simple reset: most sharing is within one population).
     """
 
-    def __init__(self, variables: Mapping[str, np.ndarray], dtype=np.float64, max_cached: int = 20_000):
+    def __init__(
+        self,
+        variables: Mapping[str, np.ndarray],
+        dtype=np.float64,
+        max_cached: int = 100_000,
+        max_cached_bytes: int = DEFAULT_MAX_CACHED_BYTES,
+    ):
         self.dtype = np.dtype(dtype)
         self.variables = {name: np.asarray(variables[name], dtype=self.dtype) for name in VARIABLES}
         self.shape = np.broadcast_shapes(*(v.shape for v in self.variables.values()))
         self.max_cached = max_cached
-        self._keys: dict[tuple, int] = {}
-        self._values: dict[int, np.ndarray] = {}
+        self.max_cached_bytes = max_cached_bytes
+        # key -> (ident, value).  A key is a variable's name, a constant's float,
+        # or (primitive name, child idents...); idents only grow, so they stay
+        # unique across a reset.
+        self._cache: dict = {}
+        self._cached_bytes = 0
+        self._next_ident = 0
+        self._walk = self._make_walk()
+
+    # --- public -------------------------------------------------------------
 
     def evaluate(self, tree: Tree) -> np.ndarray:
-        """Value of ``tree`` broadcast to the full shape of the variables."""
-        return np.broadcast_to(self._evaluate(tree)[1], self.shape)
+        """Value of ``tree`` broadcast to the full shape of the variables (read-only)."""
+        return np.broadcast_to(self._entries([tree])[0][1], self.shape)
 
-    def _evaluate(self, root: Tree) -> tuple[int, np.ndarray]:
-        if len(self._values) > self.max_cached:
-            self._keys.clear()
-            self._values.clear()
-        # Post-order walk with an explicit stack: (node, visited?).
+    def evaluate_many(self, trees: Iterable[Tree]) -> np.ndarray:
+        """Values of all ``trees``, stacked: shape (len(trees), *self.shape)."""
+        entries = self._entries(trees)
+        out = np.empty((len(entries), *self.shape), dtype=self.dtype)
+        for row, (_, value) in zip(out, entries):
+            row[...] = value
+        return out
+
+    def clamped(
+        self, tree: Tree, amplitude: float = 1.0, max_displacement: float = DEFAULT_MAX_DISPLACEMENT
+    ) -> np.ndarray:
+        """``clamp_displacement`` of one tree's value, broadcast to the full shape (read-only)."""
+        value = self._entries([tree])[0][1]
+        return np.broadcast_to(clamp_displacement(value, amplitude, max_displacement), self.shape)
+
+    def squared_distances(
+        self,
+        trees: Iterable[Tree],
+        references: Sequence[Tree | np.ndarray],
+        amplitude: float = 1.0,
+        max_displacement: float = DEFAULT_MAX_DISPLACEMENT,
+    ) -> np.ndarray:
+        """Sum over the points of (clamped tree value - reference)**2, per tree and reference.
+
+        Returns float64 of shape (len(trees), len(references)).  A reference is a
+        tree (its clamped value is used) or an array broadcasting to ``self.shape``.
+        This is one component of a displacement: the ``uniform`` mode repeats it on
+        three axes (three times the distance), ``axes`` sums three of them.
+
+        Trees with the same key share one computation.  A tree whose value depends
+        on only some axes of the points is compared through the references' sums
+        over the other axes (sum c**2 + sum r**2 - 2 sum c*r), so it costs the size
+        of its value, not of the grid; a distance that comes out small against
+        those sums is recomputed point by point, so near-duplicates (and exact
+        ones, which give 0.0) are as exact as a direct sum.
+        """
+        return _Distances(self, references, amplitude, max_displacement).of(trees)
+
+    # --- the walk -------------------------------------------------------------
+
+    def _entries(self, trees: Iterable[Tree]) -> list[tuple[int, np.ndarray]]:
+        """(ident, value) of each tree, through the cache."""
+        walk = self._walk
+        entries = []
+        with np.errstate(all="ignore"):
+            for tree in trees:
+                if len(self._cache) > self.max_cached or self._cached_bytes > self.max_cached_bytes:
+                    self._cache.clear()
+                    self._cached_bytes = 0
+                try:
+                    entries.append(walk(tree))
+                except RecursionError:
+                    # Deeper than Python's stack allows (validated trees never are):
+                    # the cache holds only finished nodes, so carry on iteratively.
+                    entries.append(self._walk_iteratively(tree))
+        return entries
+
+    def _make_walk(self) -> Callable[[Tree], tuple[int, np.ndarray]]:
+        # A recursive closure over locals: for trees of validated depth (<= 17)
+        # this is the fastest walk in CPython, and the walk is most of the cost
+        # of a large population (most nodes are cache hits).
+        get = self._cache.get
+        store = self._store
+        functions = _FUNCTIONS
+        variables = self.variables
+
+        def walk(node):
+            kind = type(node)
+            if kind is list:
+                if len(node) == 3:
+                    left = walk(node[1])
+                    right = walk(node[2])
+                    key = (node[0], left[0], right[0])
+                    entry = get(key)
+                    if entry is None:
+                        entry = store(key, functions[node[0]](left[1], right[1]))
+                    return entry
+                if len(node) == 2:
+                    child = walk(node[1])
+                    key = (node[0], child[0])
+                    entry = get(key)
+                    if entry is None:
+                        entry = store(key, functions[node[0]](child[1]))
+                    return entry
+                children = [walk(child) for child in node[1:]]
+                key = (node[0], *(ident for ident, _ in children))
+                entry = get(key)
+                if entry is None:
+                    entry = store(key, functions[node[0]](*(value for _, value in children)))
+                return entry
+            if kind is str:
+                entry = get(node)
+                return store(node, variables[node]) if entry is None else entry
+            if kind is float:
+                entry = get(node)
+                return store(node, self.dtype.type(node)) if entry is None else entry
+            return walk(_plain(node))
+
+        return walk
+
+    def _walk_iteratively(self, root: Tree) -> tuple[int, np.ndarray]:
         results: list[tuple[int, np.ndarray]] = []
-        stack: list[tuple[Tree, bool]] = [(root, False)]
+        stack: list[tuple[Tree, bool]] = [(_plain(root), False)]
         while stack:
             node, visited = stack.pop()
-            if isinstance(node, list) and not visited:
+            if type(node) is list and not visited:
                 stack.append((node, True))
-                stack.extend((child, False) for child in reversed(node[1:]))
+                stack.extend((_plain(child), False) for child in reversed(node[1:]))
                 continue
-            if isinstance(node, list):
+            if type(node) is list:
                 arity = len(node) - 1
-                children = results[-arity:]
-                del results[-arity:]
-                key: tuple = (node[0], *(k for k, _ in children))
-            elif isinstance(node, str):
-                key = ("var", node)
+                children = results[len(results) - arity :]
+                del results[len(results) - arity :]
+                key: object = (node[0], *(ident for ident, _ in children))
+                entry = self._cache.get(key)
+                if entry is None:
+                    entry = self._store(key, _FUNCTIONS[node[0]](*(value for _, value in children)))
             else:
-                key = ("const", float(node))
-            ident = self._keys.get(key)
-            if ident is None:
-                value = self._compute(node, key, children if isinstance(node, list) else ())
-                ident = len(self._keys)
-                self._keys[key] = ident
-                self._values[ident] = value
-            results.append((ident, self._values[ident]))
+                entry = self._cache.get(node)
+                if entry is None:
+                    value = self.variables[node] if type(node) is str else self.dtype.type(node)
+                    entry = self._store(node, value)
+            results.append(entry)
         return results[0]
 
-    def _compute(self, node: Tree, key: tuple, children) -> np.ndarray:
-        if isinstance(node, str):
-            return self.variables[node]
-        if not isinstance(node, list):
-            return np.asarray(key[1], dtype=self.dtype)
+    def _store(self, key, value) -> tuple[int, np.ndarray]:
+        if value.dtype is not self.dtype:
+            value = value.astype(self.dtype)
+        entry = (self._next_ident, value)
+        self._next_ident += 1
+        self._cache[key] = entry
+        self._cached_bytes += value.nbytes
+        return entry
+
+
+def _plain(node: Tree) -> Tree:
+    """A node as list, str or float exactly (subclasses and ints are converted)."""
+    if isinstance(node, list):
+        return list(node)
+    if isinstance(node, str):
+        return str(node)
+    return float(node)
+
+
+class _Distances:
+    """Squared distances of clamped tree values to fixed references (see squared_distances)."""
+
+    # Below this fraction of (sum c**2 + sum r**2) the expanded form may have lost
+    # too many digits to cancellation; such distances are summed point by point.
+    RECOMPUTE_BELOW = 1e-7
+    CHUNK_ELEMENTS = 2**21  # values held at once: 16 MB of float64
+    CHUNK_TREES = 1024
+
+    def __init__(self, evaluator: Evaluator, references, amplitude: float, max_displacement: float):
+        self.evaluator = evaluator
+        self.amplitude = amplitude
+        self.max_displacement = max_displacement
+        self.shape = evaluator.shape
+        fields = np.empty((len(references), *self.shape), dtype=np.float64)
+        for row, reference in zip(fields, references):
+            if isinstance(reference, np.ndarray):
+                reference = np.asarray(reference, dtype=evaluator.dtype)
+            else:
+                reference = evaluator.clamped(reference, amplitude, max_displacement)
+            row[...] = reference
+        self.fields = fields
+        self.points = int(np.prod(self.shape, dtype=np.int64))
+        flat = fields.reshape(len(fields), self.points)
+        self.squares = np.einsum("ij,ij->i", flat, flat)
+
+    def of(self, trees: Iterable[Tree]) -> np.ndarray:
+        trees = list(trees)
+        # Distinct values, grouped by shape (by the axes they depend on), with a
+        # bounded number of values held at once.
+        position: dict[int, int] = {}
+        order = np.empty(len(trees), dtype=np.intp)
+        found = np.empty((len(trees), len(self.fields)))
+        groups: dict[tuple[int, ...], tuple[list[int], list[np.ndarray]]] = {}
+        pending = 0
+        for start in range(0, len(trees), self.CHUNK_TREES):
+            entries = self.evaluator._entries(trees[start : start + self.CHUNK_TREES])
+            for at, (ident, value) in enumerate(entries, start):
+                index = position.get(ident)
+                if index is None:
+                    index = position[ident] = len(position)
+                    group = groups.get(value.shape)
+                    if group is None:
+                        group = groups[value.shape] = ([], [])
+                    group[0].append(index)
+                    group[1].append(value)
+                    pending += value.size
+                    if pending > self.CHUNK_ELEMENTS:
+                        self.flush(groups, found)
+                        pending = 0
+                order[at] = index
+        self.flush(groups, found)
+        return found[order]
+
+    def flush(self, groups: dict, found: np.ndarray) -> None:
+        ndim = len(self.shape)
+        for shape, (indices, values) in groups.items():
+            aligned = (1,) * (ndim - len(shape)) + shape
+            found[indices] = self.rows(np.array(values).reshape(len(values), -1), aligned)
+        groups.clear()
+
+    def rows(self, stacked: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        """Distances of values ``stacked`` (n, size), each of broadcast ``shape``."""
         with np.errstate(all="ignore"):
-            value = PRIMITIVES[node[0]].numpy(*(v for _, v in children))
-        return np.asarray(value, dtype=self.dtype)
+            clamped = clamp_displacement(stacked, self.amplitude, self.max_displacement).astype(np.float64, copy=False)
+        size = clamped.shape[1]
+        summed = tuple(1 + axis for axis in range(len(shape)) if shape[axis] == 1 and self.shape[axis] != 1)
+        marginal = self.fields.sum(axis=summed, keepdims=True) if summed else self.fields
+        marginal = marginal.reshape(len(self.fields), size)
+        own = np.einsum("ij,ij->i", clamped, clamped) * (self.points // size)
+        scale = own[:, None] + self.squares[None, :]
+        rows = scale - 2.0 * (clamped @ marginal.T)
+        for index in np.flatnonzero((rows <= self.RECOMPUTE_BELOW * scale).any(axis=1)):
+            difference = (clamped[index].reshape(shape) - self.fields).reshape(len(self.fields), -1)
+            rows[index] = np.einsum("ij,ij->i", difference, difference)
+        return rows
 
 
 def evaluate(tree: Tree, variables: Mapping[str, np.ndarray], dtype=np.float64) -> np.ndarray:
@@ -91,11 +380,17 @@ def clamp_displacement(raw: np.ndarray, amplitude: float, max_displacement: floa
     The shader applies the same rule, so an exploding individual stays on screen and
     two of them never compare as inf - inf.
     """
-    with np.errstate(all="ignore"):
-        scaled = raw * np.asarray(amplitude, dtype=raw.dtype)
-    scaled = np.where(np.isfinite(scaled), scaled, np.zeros((), dtype=raw.dtype))
+    raw = np.asarray(raw)
+    scaled = raw
+    if amplitude != 1.0:  # times 1 changes nothing, not even inf or nan
+        with np.errstate(all="ignore"):
+            scaled = raw * np.asarray(amplitude, dtype=raw.dtype)
+    finite = np.isfinite(scaled)
+    if np.count_nonzero(finite) != finite.size:
+        scaled = np.where(finite, scaled, np.zeros((), dtype=raw.dtype))
     limit = np.asarray(max_displacement, dtype=raw.dtype)
-    return np.clip(scaled, -limit, limit)
+    # np.minimum/np.maximum rather than np.clip: the same here, and much cheaper per call.
+    return np.minimum(np.maximum(scaled, -limit), limit)
 
 
 def displacement(
