@@ -20,6 +20,7 @@ State JSON for that population.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import operator
@@ -71,7 +72,7 @@ def prototype_pset() -> gp.PrimitiveSet:
     ):  # fmt: skip
         pset.addPrimitive(func, arity, name=name)
     pset.renameArguments(ARG0="x", ARG1="y", ARG2="z", ARG3="t")
-    pset.addEphemeralConstant("bench_constant", lambda: random.uniform(-1, 1))
+    pset.addEphemeralConstant("bench_constant", functools.partial(random.uniform, -1.0, 1.0))
     return pset
 
 
@@ -122,41 +123,38 @@ def prototype_population(size: int, steps: int):
     return pset, toolbox, population
 
 
-def prototype_step(pset, toolbox, population, sample: int | None):
-    """One step; with ``sample``, only that many evaluations are run and the
-    evaluation time is scaled up to the whole count (for --quick)."""
+def prototype_step(pset, toolbox, population, sample: int | None) -> dict:
+    """One step, timed.  With ``sample``, only that many individuals per
+    evaluation round are really evaluated, and their time is scaled up to the
+    whole round (for --quick)."""
     from deap import algorithms
 
     pick = population[0]
     pick_values = prototype_values(gp.compile(pick, pset))
-    evaluated = [0, 0.0]
+    spent = {"measured": 0.0, "scaled": 0.0}
 
-    def evaluate(individuals):
+    def evaluate(individuals) -> float:
         todo = [ind for ind in individuals if not ind.fitness.valid]
         run = todo if sample is None else todo[:sample]
         began = time.perf_counter()
         for ind in run:
             ind.fitness.values = prototype_fitness(ind, pset, pick_values)
-        spent = time.perf_counter() - began
+        took = time.perf_counter() - began
         for ind in todo[len(run) :]:
             ind.fitness.values = (1.0,)
-        evaluated[0] += len(todo)
-        evaluated[1] += spent * (len(todo) / max(1, len(run)))
+        spent["measured"] += took
+        spent["scaled"] += took * len(todo) / max(1, len(run))
+        return took * len(todo) / max(1, len(run))
 
     for ind in population:
         del ind.fitness.values
     began = time.perf_counter()
-    evaluate(population)
-    score_time = evaluated[1]
-    offspring = toolbox.select(population[1:], len(population) - 1)
-    offspring = algorithms.varAnd(offspring, toolbox, 0.5, 0.1)
+    population_evaluation = evaluate(population)
+    # The pick survives; the rest are bred from the whole population.
+    offspring = algorithms.varAnd(toolbox.select(population, len(population) - 1), toolbox, 0.5, 0.1)
     evaluate(offspring)
-    other = time.perf_counter() - began - (evaluated[1] if sample is None else 0)
-    if sample is not None:
-        other = time.perf_counter() - began
-        other -= sum(0 for _ in ())  # wall time already includes the sampled evaluations
-    return {"step": (other if sample is None else other) + (evaluated[1] if sample is None else evaluated[1]),
-            "evaluation": evaluated[1], "population_evaluation": score_time, "evaluated": evaluated[0]}
+    wall = time.perf_counter() - began
+    return {"step": wall - spent["measured"] + spent["scaled"], "population_evaluation": population_evaluation}
 
 
 # --- (b) the engine ------------------------------------------------------------
@@ -195,7 +193,8 @@ def main() -> int:
     growth = 3 if args.quick else 10
 
     pset, toolbox, population = prototype_population(100, growth)
-    proto = prototype_step(pset, toolbox, population, sample=10 if args.quick else None)
+    runs = [prototype_step(pset, toolbox, population, sample=10 if args.quick else None) for _ in range(1 if args.quick else 2)]
+    proto = {key: min(run[key] for run in runs) for key in runs[0]}
     state = evolved_state(100, growth)
     ours = engine_breakdown(state, repeats)
     sizes = [sum(state.forest.sizes[r] for r in m) for m in state.members]

@@ -23,6 +23,7 @@ from .samples import DTYPE, Samples
 
 Member = tuple[int, ...]  # the forest ids of one individual's trees
 BATCH = 64  # rows of 10,000 float32: a batch stays in cache
+GROUP_ELEMENTS = 1 << 20  # values stacked at once when scoring parts of one shape
 MAX_CACHED_BYTES = 256 * 2**20
 # numeric may carry faster equivalents of the table's functions (checked against
 # the table there, and again in our tests); the table itself otherwise.
@@ -186,32 +187,52 @@ class Behaviours:
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def _scan_parts(self, todo: list[Member], references: np.ndarray | None) -> None:
-        # Without materialising a row per member: a clamped part c that depends on
-        # a few variables is constant along the other axes, so over all points
-        #   sum (c - g)^2 = repeats * sum(c^2) - 2 sum(c * G) + sum(g^2),
-        # with G the reference g summed over those axes (computed once per shape).
-        # Most members depend on fewer than four variables, so this costs a few
-        # small dot products each.  float64 sums: no cancellation trouble.
-        shape = self.samples.shape
-        count = self.samples.count
-        components = len(todo[0]) if todo else 1
+        # Without spreading a row per member over every point: a clamped part c
+        # that depends on few variables is constant along the other axes, so
+        #   sum over points (c - g)^2 = repeats * sum(c^2) - 2 sum(c * G) + sum(g^2)
+        # with G the reference g summed over those axes (once per shape).  Parts
+        # of one shape are stacked and done together, a few numpy calls per group
+        # of members rather than per member.  float64 sums: no cancellation trouble.
+        if not todo:
+            return
+        shape, count, limit = self.samples.shape, self.samples.count, self.max_displacement
+        components = len(todo[0])
         refs = [] if references is None else [r.reshape(components, *shape).astype(np.float64) for r in references]
-        totals = [float(np.vdot(g, g)) for g in refs]
         self._ensure([root for member in todo for root in member])
-        scanned = self._scanned
-        for member in todo:
-            parts, finite, reach = self._clamped(member)
-            nearest = math.inf
-            if refs:
-                squares = 0.0
-                cross = [0.0] * len(refs)
-                for k, part in enumerate(parts):
-                    flat = part.astype(np.float64).reshape(-1)
-                    squares += float(flat @ flat) * (count // max(1, flat.size))
-                    for j in range(len(refs)):
-                        cross[j] += float(flat @ self._marginal(j, k, part.shape, refs[j][k]))
-                nearest = min(max(0.0, squares - 2.0 * c + t) for c, t in zip(cross, totals)) * self.weight
-            scanned[member] = (nearest, reach if finite else -1.0)
+        values = self._values
+        groups: dict[tuple, list[tuple[int, int]]] = {}
+        for index, member in enumerate(todo):
+            for component, root in enumerate(member):
+                groups.setdefault((values[root].shape, component), []).append((index, root))
+        reach = np.zeros(len(todo))
+        finite = np.ones(len(todo), dtype=bool)
+        squares = np.zeros(len(todo))
+        cross = np.zeros((len(todo), len(refs)))
+        for (part_shape, component), entries in groups.items():
+            size = int(np.prod(part_shape, dtype=np.int64))
+            step = max(1, GROUP_ELEMENTS // max(1, size))
+            marginals = [self._marginal(j, component, part_shape, g[component]) for j, g in enumerate(refs)]
+            for begin in range(0, len(entries), step):
+                chunk = entries[begin : begin + step]
+                rows = np.stack([values[root] for _, root in chunk]).reshape(len(chunk), size)
+                good = np.isfinite(rows).all(axis=1)
+                if not good.all():
+                    rows = np.where(np.isfinite(rows), rows, np.zeros((), DTYPE))
+                rows = np.minimum(np.maximum(rows, -limit), limit)
+                where = np.fromiter((index for index, _ in chunk), dtype=np.int64, count=len(chunk))
+                reach[where] = np.maximum(reach[where], np.abs(rows).max(axis=1))
+                finite[where] &= good
+                wide = rows.astype(np.float64)
+                squares[where] += np.einsum("ij,ij->i", wide, wide) * (count // size)
+                for j, marginal in enumerate(marginals):
+                    cross[where, j] += wide @ marginal
+        if refs:
+            totals = np.array([float(np.vdot(g, g)) for g in refs])
+            nearest = np.maximum(squares[:, None] - 2.0 * cross + totals[None, :], 0.0).min(axis=1) * self.weight
+        else:
+            nearest = np.full(len(todo), np.inf)
+        reach = np.where(finite, reach, -1.0)
+        self._scanned.update(zip(todo, zip(nearest.tolist(), reach.tolist())))
         self._trim()
 
     def _marginal(self, j: int, k: int, part_shape: tuple, reference: np.ndarray) -> np.ndarray:

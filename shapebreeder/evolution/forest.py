@@ -154,26 +154,37 @@ class Forest:
     @classmethod
     def from_json(cls, raw: list) -> "Forest":
         """Read ``to_json`` output back; raise ValueError on anything malformed."""
+        if not isinstance(raw, list):
+            raise ValueError("nodes must be a list")
         forest = cls()
+        nodes, heights, sizes = forest.nodes, forest.heights, forest.sizes
+        leaf = (CONSTANT,)
         for position, entry in enumerate(raw):
-            if isinstance(entry, bool):
-                raise ValueError(f"node {position}: not a node")
-            if isinstance(entry, (int, float)):
-                key: tuple = (CONSTANT, float(entry))
-            elif isinstance(entry, str):
+            kind = type(entry)
+            if kind is list:
+                name = entry[0] if entry else None
+                primitive = PRIMITIVES.get(name) if type(name) is str else None
+                children = entry[1:]
+                if primitive is None or len(children) != primitive.arity:
+                    raise ValueError(f"node {position}: not a node")
+                for child in children:
+                    if type(child) is not int or not 0 <= child < position:
+                        raise ValueError(f"node {position}: bad children")
+                nodes.append((name, *children))
+                heights.append(1 + max(heights[c] for c in children))
+                sizes.append(1 + sum(sizes[c] for c in children))
+                continue
+            if kind is str:
                 if entry not in VARIABLES:
                     raise ValueError(f"node {position}: unknown variable")
-                key = (entry,)
-            elif isinstance(entry, list) and entry and entry[0] in PRIMITIVES:
-                children = entry[1:]
-                if len(children) != PRIMITIVES[entry[0]].arity or not all(
-                    type(c) is int and 0 <= c < position for c in children
-                ):
-                    raise ValueError(f"node {position}: bad children")
-                key = (entry[0], *children)
+                nodes.append((entry,))
+            elif kind is float or kind is int:
+                nodes.append(leaf + (float(entry),))
             else:
                 raise ValueError(f"node {position}: not a node")
-            if forest.node(key) != position:
-                raise ValueError(f"node {position}: duplicate")
+            heights.append(0)
+            sizes.append(1)
+        forest._index = dict(zip(nodes, range(len(nodes))))
+        if len(forest._index) != len(nodes):
+            raise ValueError("nodes: duplicates")
         return forest
-

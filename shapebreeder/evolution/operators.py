@@ -76,14 +76,19 @@ def cx_one_point(tree1: gp.PrimitiveTree, tree2: gp.PrimitiveTree, rng: random.R
         return tree1, tree2
     slice1 = tree1.searchSubtree(rng.randrange(1, len(tree1)))
     slice2 = tree2.searchSubtree(rng.randrange(1, len(tree2)))
-    tree1[slice1], tree2[slice2] = tree2[slice2], tree1[slice1]
+    # list's own slice assignment: PrimitiveTree.__setitem__ re-checks that a
+    # slice is a whole subtree, which searchSubtree guarantees (and costs more
+    # than the rest of the operator).
+    part1, part2 = tree1[slice1], tree2[slice2]
+    list.__setitem__(tree1, slice1, part2)
+    list.__setitem__(tree2, slice2, part1)
     return tree1, tree2
 
 
 def mut_uniform(tree: gp.PrimitiveTree, expr: Callable[[], list], rng: random.Random):
     """gp.mutUniform: replace the subtree at a random point by a fresh one."""
     index = rng.randrange(len(tree))
-    tree[tree.searchSubtree(index)] = expr()
+    list.__setitem__(tree, tree.searchSubtree(index), expr())  # a whole subtree, as above
     return (tree,)
 
 

@@ -106,12 +106,14 @@ class State:
         forest = Forest.from_json(raw["nodes"])
         ids = [str(i) for i in raw["population"]["ids"]]
         width = 3 if params.mode == "axes" else 1
-        members = []
-        for roots in raw["population"]["roots"]:
-            member = tuple(roots)
-            if len(member) != width or not all(type(r) is int and 0 <= r < len(forest) for r in member):
-                raise InvalidState("population roots do not match the node table")
-            members.append(member)
+        members = [tuple(roots) for roots in raw["population"]["roots"]]
+        flat = [root for member in members for root in member]
+        if (
+            any(len(member) != width for member in members)
+            or {type(root) for root in flat} - {int}
+            or (flat and not 0 <= min(flat) <= max(flat) < len(forest))
+        ):
+            raise InvalidState("population roots do not match the node table")
         if len(ids) != len(members) or len(set(ids)) != len(ids):
             raise InvalidState("population ids do not match its roots")
         known = set(ids)
