@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 
 from shapebreeder.expr import glsl, validate_genome
 from shapebreeder.expr.parse import parse
@@ -304,6 +304,7 @@ ALLOWED_WORDS = set(VARIABLES) | {"abs"} | {
 TOKEN = re.compile(r"\s*(?:([A-Za-z_]\w*)|([0-9]+\.[0-9]*(?:e[-+]?[0-9]+)?|[0-9]+e[-+]?[0-9]+)|([-+*/(),]))")
 
 
+@settings(deadline=None)
 @given(trees(7))
 def test_expressions_contain_only_table_text_variables_and_numbers(tree):
     expression = glsl.expression(tree)

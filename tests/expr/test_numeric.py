@@ -226,8 +226,8 @@ def test_non_finite_displacements_become_zero(dtype):
     np.testing.assert_array_equal(result, [[expected] * 3])
 
 
-@given(genomes(5))
 @settings(max_examples=60, deadline=None)
+@given(genomes(5))
 def test_displacements_are_finite_and_within_the_clamp(genome):
     rng = np.random.default_rng(1)
     points = rng.uniform(-10, 10, size=(64, 3))

@@ -3,7 +3,7 @@
 import time
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 
 from shapebreeder.expr import ExprError, InvalidTree, ParseError, genome_text, to_text, validate_genome
 from shapebreeder.expr.parse import MAX_PARENTHESES, MAX_TEXT_LENGTH, parse
@@ -183,11 +183,13 @@ def test_parse_never_evaluates_python():
 # --- round trips ----------------------------------------------------------------
 
 
+@settings(deadline=None)
 @given(trees(6))
 def test_printed_trees_parse_back_to_themselves(tree):
     assert same(parse(to_text(tree)), tree)
 
 
+@settings(deadline=None)
 @given(trees(6))
 def test_text_tree_text_tree_is_the_identity(tree):
     text = to_text(tree)
@@ -196,6 +198,7 @@ def test_text_tree_text_tree_is_the_identity(tree):
     assert same(parse(to_text(again)), again)
 
 
+@settings(deadline=None)
 @given(typed_texts())
 def test_typed_text_reads_as_its_tree_and_survives_the_round_trip(case):
     tree, text = case

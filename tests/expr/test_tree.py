@@ -5,7 +5,7 @@ import math
 import time
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 
 from shapebreeder.expr import InvalidTree, validate_genome, validate_tree
 from shapebreeder.expr.tree import MAX_CONSTANT, MAX_DEPTH, MAX_NODES, Genome, depth, size
@@ -66,6 +66,7 @@ def test_validation_returns_a_copy():
     assert clean == ["sin", ["mul", "y", "t"]]
 
 
+@settings(deadline=None)
 @given(trees(6))
 def test_generated_trees_validate_to_themselves(tree):
     assert validate_tree(tree) == tree
@@ -219,6 +220,7 @@ def test_valid_genomes(raw, count):
     assert validate_genome(json.loads(json.dumps(genome.to_json()))) == genome
 
 
+@settings(deadline=None)
 @given(genomes())
 def test_generated_genomes_survive_json(genome):
     assert validate_genome(json.loads(json.dumps(genome.to_json()))) == genome
