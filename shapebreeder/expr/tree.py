@@ -39,8 +39,8 @@ def validate_tree(raw: Any, max_depth: int = MAX_DEPTH, max_nodes: int = MAX_NOD
         if depth > max_depth:
             raise InvalidTree(f"tree is deeper than {max_depth}", path)
         if isinstance(node, numbers.Real) and not isinstance(node, bool):
-            # Compare before converting: float() of a 400-digit JSON integer overflows.
-            if isinstance(node, float) and not math.isfinite(node):
+            # Integers are range-checked exactly: float() of a 400-digit JSON integer overflows.
+            if not isinstance(node, numbers.Integral) and not math.isfinite(node):
                 raise InvalidTree(f"constant {node!r} is not finite", path)
             if not -MAX_CONSTANT <= node <= MAX_CONSTANT:
                 raise InvalidTree(f"constant {_shorten(repr(node))} is outside ±{MAX_CONSTANT:g}", path)
