@@ -110,9 +110,8 @@ def step(evolution_id: str, body: StepIn):
     mesh = _mesh_for(record.params, record.model_id)
     new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh)
     shown = [individual_json(i) for i in new_state.shown]
-    store.advance(database(), evolution_id, record.version, record.generation,
-                            new_state.generation, shown, list(body.picks), new_state.to_json())
-    return evolution_out(store.load(database(), evolution_id))
+    record = store.advance(database(), record, new_state.generation, shown, list(body.picks), new_state.to_json())
+    return evolution_out(record)
 
 
 @endpoint(bp, "POST", "/evolutions/<evolution_id>/seeds", "Put a perturbation or genome into the population",

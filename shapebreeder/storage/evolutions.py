@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import json
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import datetime
 
-from sqlalchemy import update
+from sqlalchemy import and_, bindparam, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
 from .db import Database
@@ -82,18 +82,25 @@ def create(
     return EvolutionRecord(evolution_id, 1, generation, params, model_id, branched_from, now, now, shown, state)
 
 
+_EVOLUTIONS = Evolution.__table__
+_GENERATIONS = Generation.__table__
+_LOAD = (
+    select(_EVOLUTIONS, _GENERATIONS.c.shown, _GENERATIONS.c.state)
+    .join(_GENERATIONS, and_(_GENERATIONS.c.evolution_id == _EVOLUTIONS.c.id,
+                             _GENERATIONS.c.number == _EVOLUTIONS.c.generation))
+    .where(_EVOLUTIONS.c.id == bindparam("e"))
+)
+
+
 def load(database: Database, evolution_id: str) -> EvolutionRecord:
-    """The evolution at its current generation, with the engine state."""
+    """The evolution at its current generation, with the engine state (one query)."""
     with database.session() as session:
-        row = session.get(Evolution, evolution_id)
+        row = session.connection().execute(_LOAD, {"e": evolution_id}).first()
         if row is None:
             raise NotFound("evolution", evolution_id)
-        current = session.get(Generation, (evolution_id, row.generation))
-        if current is None:  # cannot happen: written in the same transaction as the row
-            raise NotFound("generation", row.generation)
         return EvolutionRecord(
             row.id, row.version, row.generation, row.params, row.model_id, row.branched_from,
-            row.created_at, row.updated_at, current.shown, unpack(current.state),
+            row.created_at, row.updated_at, row.shown, unpack(row.state),
         )
 
 
@@ -107,11 +114,26 @@ def load_generation(database: Database, evolution_id: str, number: int) -> Gener
         return GenerationRecord(evolution_id, number, row.shown, row.picks, row.created_at, unpack(row.state))
 
 
-def _bump(session, evolution_id: str, expected_version: int, generation: int) -> int:
-    result = session.execute(
-        update(Evolution)
-        .where(Evolution.id == evolution_id, Evolution.version == expected_version)
-        .values(version=expected_version + 1, generation=generation, updated_at=utcnow())
+# Statements with bound parameters, built once: values passed as parameters are not
+# walked as SQL expressions (that walk cost more than the SQLite write itself).
+_BUMP = (
+    update(Evolution.__table__)
+    .where(Evolution.id == bindparam("e"), Evolution.version == bindparam("expected"))
+    .values(version=bindparam("version"), generation=bindparam("generation"), updated_at=bindparam("now"))
+)
+_SET_PICKS = (
+    update(Generation.__table__)
+    .where(Generation.evolution_id == bindparam("e"), Generation.number == bindparam("n"))
+    .values(picks=bindparam("picks", type_=Generation.__table__.c.picks.type))
+)
+_ADD_GENERATION = insert(Generation.__table__)
+
+
+def _bump(session, evolution_id: str, expected_version: int, generation: int, now=None) -> int:
+    result = session.connection().execute(
+        _BUMP,
+        {"e": evolution_id, "expected": expected_version, "version": expected_version + 1,
+         "generation": generation, "now": now or utcnow()},
     )
     if result.rowcount != 1:
         raise Conflict("the evolution changed since it was read; reload and try again")
@@ -120,29 +142,31 @@ def _bump(session, evolution_id: str, expected_version: int, generation: int) ->
 
 def advance(
     database: Database,
-    evolution_id: str,
-    expected_version: int,
-    from_generation: int,
+    record: EvolutionRecord,
     generation: int,
     shown: list,
     picks: list,
     state: dict,
-) -> int:
-    """Record a new generation if nobody else moved the evolution; return the new version.
+) -> EvolutionRecord:
+    """Record a new generation if nobody else moved the evolution since ``record`` was read.
 
     History is append-only: going on from an earlier generation is a branch (a new
     evolution), so a generation once acknowledged never changes.
     """
+    now = utcnow()
     try:
         with database.session(write=True) as session:
-            version = _bump(session, evolution_id, expected_version, generation)
-            previous = session.get(Generation, (evolution_id, from_generation))
-            if previous is not None:
-                previous.picks = picks
-            session.add(Generation(evolution_id=evolution_id, number=generation, shown=shown, picks=[], state=pack(state)))
-        return version
+            version = _bump(session, record.id, record.version, generation, now)
+            connection = session.connection()
+            connection.execute(_SET_PICKS, {"e": record.id, "n": record.generation, "picks": picks})
+            connection.execute(
+                _ADD_GENERATION,
+                {"evolution_id": record.id, "number": generation, "shown": shown, "picks": [],
+                 "state": pack(state), "created_at": now},
+            )
     except IntegrityError:
         raise Conflict("the evolution changed since it was read; reload and try again") from None
+    return replace(record, version=version, generation=generation, updated_at=now, shown=shown, state=state)
 
 
 def replace_current(
