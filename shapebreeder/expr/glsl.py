@@ -2,9 +2,10 @@
 
 Every target shares one function,
 
-    vec3 sb_displacement(vec3 p, vec3 n, float t, float amplitude, float max_displacement)
+    vec3 sb_displacement(vec3 p, vec3 n, float t, float sb_amplitude, float sb_limit)
 
-built from the same primitive table as numpy, with the same amplitude factor, the
+(sb_limit is the max_displacement), built from the same primitive table as numpy
+(saturating products and quotients included), with the same amplitude factor, the
 same per-component clamp and the same "non-finite -> 0" rule (numeric.py).  Only
 validated trees reach this module, and it splices nothing but table entries,
 variable names and formatted numbers: no user text ever enters shader code.
