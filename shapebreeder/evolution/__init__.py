@@ -1,7 +1,7 @@
 """The interactive GA: DEAP lives here and nowhere else.  See engine.py."""
 
-from .engine import InvalidModel, seed, start, step
-from .errors import EvolutionError, InvalidParams, InvalidPick, InvalidSeed, InvalidState
+from .engine import seed, start, step
+from .errors import EvolutionError, InvalidModel, InvalidParams, InvalidPick, InvalidSeed, InvalidState
 from .params import Params
 from .state import Individual, State
 

@@ -167,7 +167,9 @@ class Behaviours:
 
     def scan(self, members: Sequence[Member], references: np.ndarray | None):
         """For each member: (squared distance to the nearest reference row, or
-        inf without references; largest |displacement|, or -1 if not finite).
+        inf without references; largest |displacement| component, or -1 if not
+        finite).  Along a model's normals the second is an upper bound, exact
+        only past the clamp (the showcase measures the few it shows exactly).
 
         ``references`` are rows of ``batch`` (the picks' clamped displacements).
         """
@@ -179,25 +181,43 @@ class Behaviours:
             self._marginals = {}
         scanned = self._scanned
         todo = list(dict.fromkeys(m for m in members if m not in scanned))
-        if self._with_normals:
-            self._scan_rows(todo, references)
-        else:
-            self._scan_parts(todo, references)
+        self._scan_parts(todo, references)
         pairs = [scanned[m] for m in members]
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def _scan_parts(self, todo: list[Member], references: np.ndarray | None) -> None:
         # Without spreading a row per member over every point: a clamped part c
         # that depends on few variables is constant along the other axes, so
-        #   sum over points (c - g)^2 = repeats * sum(c^2) - 2 sum(c * G) + sum(g^2)
-        # with G the reference g summed over those axes (once per shape).  Parts
-        # of one shape are stacked and done together, a few numpy calls per group
-        # of members rather than per member.  float64 sums: no cancellation trouble.
+        #   sum over points (c - g)^2 = sum(c^2 * W) - 2 sum(c * G) + sum(g^2)
+        # with G the reference g and W the weights (1, or |n|^2 along normals)
+        # summed over those axes, once per shape.  Parts of one shape are stacked
+        # and done together: a few numpy calls per group of members rather than
+        # per member.  float64 sums: no cancellation trouble.
+        #
+        # Along normals, f n is clamped per component, which does not factor; but
+        # where |f| max|n| stays within the limit there is nothing to clamp and
+        #   sum |f n - g|^2 = sum(f^2 |n|^2) - 2 sum(f (n . g)) + sum(|g|^2).
+        # Members over the limit are measured point by point (_scan_rows).
         if not todo:
             return
-        shape, count, limit = self.samples.shape, self.samples.count, self.max_displacement
+        shape, limit = self.samples.shape, self.max_displacement
         components = len(todo[0])
-        refs = [] if references is None else [r.reshape(components, *shape).astype(np.float64) for r in references]
+        normals = self.samples.normals if self._with_normals else None
+        if references is None:
+            refs: list[np.ndarray] = []
+        elif normals is None:
+            refs = [r.reshape(components, *shape).astype(np.float64) for r in references]
+        else:
+            wide_normals = np.broadcast_to(normals, (*shape, 3)).astype(np.float64)
+            refs = [(wide_normals * r.reshape(*shape, 3)).sum(axis=-1)[None] for r in references]
+        wide_refs = [] if references is None else [r.astype(np.float64) for r in references]
+        totals = np.array([float(np.vdot(r, r)) for r in wide_refs])
+        if normals is None:
+            weights = None
+            stretch = 1.0
+        else:
+            weights = np.broadcast_to((normals.astype(np.float64) ** 2).sum(axis=-1), shape)
+            stretch = float(np.abs(normals).max(initial=0.0))
         self._ensure([root for member in todo for root in member])
         values = self._values
         groups: dict[tuple, list[tuple[int, int]]] = {}
@@ -211,38 +231,51 @@ class Behaviours:
         for (part_shape, component), entries in groups.items():
             size = int(np.prod(part_shape, dtype=np.int64))
             step = max(1, GROUP_ELEMENTS // max(1, size))
-            marginals = [self._marginal(j, component, part_shape, g[component]) for j, g in enumerate(refs)]
+            marginals = [self._marginal(("ref", j, component), part_shape, g[component]) for j, g in enumerate(refs)]
+            if weights is None:
+                repeats = self.samples.count // size
+            else:
+                weight = self._marginal(("weight",), part_shape, weights)
             for begin in range(0, len(entries), step):
                 chunk = entries[begin : begin + step]
                 rows = np.stack([values[root] for _, root in chunk]).reshape(len(chunk), size)
                 good = np.isfinite(rows).all(axis=1)
                 if not good.all():
                     rows = np.where(np.isfinite(rows), rows, np.zeros((), DTYPE))
-                rows = np.minimum(np.maximum(rows, -limit), limit)
+                if normals is None:
+                    rows = np.minimum(np.maximum(rows, -limit), limit)
                 where = np.fromiter((index for index, _ in chunk), dtype=np.int64, count=len(chunk))
-                reach[where] = np.maximum(reach[where], np.abs(rows).max(axis=1))
+                reach[where] = np.maximum(reach[where], np.abs(rows).max(axis=1) * stretch)
                 finite[where] &= good
                 wide = rows.astype(np.float64)
-                squares[where] += np.einsum("ij,ij->i", wide, wide) * (count // size)
+                if weights is None:
+                    squares[where] += np.einsum("ij,ij->i", wide, wide) * repeats
+                else:
+                    squares[where] += (wide * wide) @ weight
                 for j, marginal in enumerate(marginals):
                     cross[where, j] += wide @ marginal
         if refs:
-            totals = np.array([float(np.vdot(g, g)) for g in refs])
             nearest = np.maximum(squares[:, None] - 2.0 * cross + totals[None, :], 0.0).min(axis=1) * self.weight
         else:
             nearest = np.full(len(todo), np.inf)
-        reach = np.where(finite, reach, -1.0)
-        self._scanned.update(zip(todo, zip(nearest.tolist(), reach.tolist())))
+        self._scanned.update(zip(todo, zip(nearest.tolist(), np.where(finite, reach, -1.0).tolist())))
+        if normals is not None:
+            # Reach along normals is an upper bound (|f| max|n|); those that may
+            # be clamped, or are not finite, are measured exactly.
+            exact = [member for member, r, ok in zip(todo, reach, finite) if r > limit or not ok]
+            self._scan_rows(exact, references)
         self._trim()
 
-    def _marginal(self, j: int, k: int, part_shape: tuple, reference: np.ndarray) -> np.ndarray:
-        key = (j, k, part_shape)
+    def _marginal(self, key: tuple, part_shape: tuple, full_array: np.ndarray) -> np.ndarray:
+        """``full_array`` summed over the axes along which a part of ``part_shape``
+        is constant, flattened like the part."""
+        key = (key, part_shape)
         found = self._marginals.get(key)
         if found is None:
             full = self.samples.shape
             own = part_shape if len(part_shape) == len(full) else (1,) * len(full)
             axes = tuple(a for a, n in enumerate(own) if n == 1 and full[a] != 1)
-            found = self._marginals[key] = reference.sum(axis=axes, keepdims=True).reshape(-1)
+            found = self._marginals[key] = np.asarray(full_array).sum(axis=axes, keepdims=True).reshape(-1)
         return found
 
     def _scan_rows(self, todo: list[Member], references: np.ndarray | None) -> None:

@@ -15,7 +15,7 @@ import numpy as np
 from ..expr.tree import Genome, MODES
 from .behaviour import Behaviours, Member
 from .deap_trees import GenomeTrees, TreeConverter
-from .errors import EvolutionError, InvalidParams, InvalidPick, InvalidSeed
+from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
 from .fitness import nearest_pick
 from .forest import Forest
 from .operators import make_toolbox
@@ -27,10 +27,6 @@ from .state import State
 MAX_GENERATIONS = 1000
 # Fresh random individuals tried when the population cannot fill the showcase.
 MAX_FRESH_TRIES = 500
-
-
-class InvalidModel(EvolutionError):
-    """A model whose vertices or normals are not (N, 3) arrays of numbers."""
 
 
 class _Run:

@@ -24,3 +24,7 @@ class InvalidSeed(EvolutionError):
 
 class InvalidState(EvolutionError):
     """A stored state that does not read back (corrupt or from another version)."""
+
+
+class InvalidModel(EvolutionError):
+    """A model whose vertices or normals are not (N, 3) arrays of finite numbers."""

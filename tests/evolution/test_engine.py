@@ -1,10 +1,11 @@
 import json
 import random
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from shapebreeder.evolution import InvalidParams, InvalidPick, State, start, step
+from shapebreeder.evolution import InvalidModel, InvalidParams, InvalidPick, State, start, step
 from shapebreeder.evolution.showcase import DEAD_REACH, SAME_BEHAVIOUR
 from shapebreeder.expr.numeric import displacement
 from shapebreeder.expr.tree import depth
@@ -154,3 +155,17 @@ def test_population_that_cannot_fill_nine_gets_fresh_individuals():
     assert len(after.shown) == 9
     assert_distinct_and_live(after.shown)
     assert len(after.ids) == 20 and len(set(after.ids)) == 20
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        SimpleNamespace(vertices=[[0, 0]]),
+        SimpleNamespace(vertices=[[0, 0, float("nan")]]),
+        SimpleNamespace(vertices=np.zeros((4, 3)), normals=np.zeros((3, 3))),
+        SimpleNamespace(),
+    ],
+)
+def test_bad_models(model):
+    with pytest.raises(InvalidModel):
+        start(small_params(fitness="model"), model=model)

@@ -56,7 +56,12 @@ def test_distances_agree_with_expr_numeric(mode, where):
         if mode == "uniform":
             assert behaviours.weight == 3.0
         assert nearest[k] == pytest.approx(want, rel=1e-5, abs=1e-3)
-        assert reach[k] == pytest.approx(float(np.abs(value).max()), rel=1e-6)
+        true_reach = float(np.abs(value).max())
+        if mode == "normal" and samples.normals is not None:
+            # Along normals the scan gives an upper bound (showcase checks exactly).
+            assert true_reach - 1e-6 <= reach[k] <= true_reach * 3**0.5 + 1e-6
+        else:
+            assert reach[k] == pytest.approx(true_reach, rel=1e-6)
     assert nearest[1] == pytest.approx(0.0, abs=1e-3) and nearest[2] == pytest.approx(0.0, abs=1e-3)
 
 
