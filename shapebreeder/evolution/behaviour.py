@@ -55,10 +55,9 @@ class Behaviours:
         self.size = samples.count * per_point
         self._values: dict[int, np.ndarray] = {}
         self._bytes = 0
+        self._picks: tuple[Member, ...] | None = None
         self._references: np.ndarray | None = None
         self._scanned: dict[Member, tuple[float, float]] = {}
-        self._parts: dict[Member, list[np.ndarray]] = {}
-        self._stats: dict[Member, tuple[bool, float]] = {}
         self._marginals: dict[tuple, np.ndarray] = {}
 
     # --- node values ----------------------------------------------------------
@@ -101,7 +100,6 @@ class Behaviours:
         # offspring; past the budget, recomputing beats holding gigabytes.
         if self._bytes > MAX_CACHED_BYTES:
             self._values.clear()
-            self._parts.clear()
             self._bytes = 0
 
     # --- individuals -------------------------------------------------------------
@@ -113,9 +111,6 @@ class Behaviours:
         The clamp is elementwise, so it is applied before spreading a value over
         every point: a tree that depends on x alone is clamped as ten numbers.
         """
-        parts = self._parts.get(member)
-        if parts is not None:
-            return parts, *self._stats[member]
         self._ensure(member)
         limit = self.max_displacement
         parts, finite, reach = [], True, 0.0
@@ -130,9 +125,6 @@ class Behaviours:
                 value = np.minimum(np.maximum(value, -limit), limit)
             parts.append(value)
             reach = max(reach, min(limit, max(high, -low)))
-        self._parts[member] = parts
-        self._bytes += sum(part.nbytes for part in parts)
-        self._stats[member] = (finite, reach)
         return parts, finite, reach
 
     def batch(self, members: Sequence[Member]) -> tuple[np.ndarray, np.ndarray]:
@@ -165,23 +157,25 @@ class Behaviours:
     def features(self, member: Member) -> np.ndarray:
         return self.batch([member])[0][0]
 
-    def scan(self, members: Sequence[Member], references: np.ndarray | None):
-        """For each member: (squared distance to the nearest reference row, or
-        inf without references; largest |displacement| component, or -1 if not
-        finite).  Along a model's normals the second is an upper bound, exact
-        only past the clamp (the showcase measures the few it shows exactly).
+    def scan(self, members: Sequence[Member], picks: Sequence[Member] = ()):
+        """For each member: (squared distance to the nearest of ``picks``, or inf
+        without picks; largest |displacement| component, or -1 if not finite).
+        Along a model's normals the second is an upper bound, exact only past the
+        clamp (the showcase measures the few it shows exactly).
 
-        ``references`` are rows of ``batch`` (the picks' clamped displacements).
+        Results are kept for the picks given: within a request every generation
+        is scored against the same picks, and unchanged individuals are not
+        measured again.
         """
-        if references is not self._references:
-            # Results hold for one set of references: within a request, every
-            # generation is scored against the same picks.
-            self._references = references
+        picks = tuple(picks)
+        if picks != self._picks:
+            self._picks = picks
+            self._references = np.stack([self.features(p) for p in picks]) if picks else None
             self._scanned = {}
             self._marginals = {}
         scanned = self._scanned
         todo = list(dict.fromkeys(m for m in members if m not in scanned))
-        self._scan_parts(todo, references)
+        self._scan_parts(todo, self._references)
         pairs = [scanned[m] for m in members]
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 

@@ -33,8 +33,7 @@ def nearest_pick(
     """
     if method == "tree":
         return tree_distances(behaviours.forest, members, picks), None
-    references = np.stack([behaviours.features(pick) for pick in picks])
-    return behaviours.scan(members, references)
+    return behaviours.scan(members, picks)
 
 
 def tree_distances(forest: Forest, members: Sequence[Member], picks: Sequence[Member]) -> np.ndarray:

@@ -1,10 +1,17 @@
+import random
+
 import numpy as np
 import pytest
+from deap import gp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shapebreeder.evolution import start, step
 from shapebreeder.evolution.behaviour import Behaviours
+from shapebreeder.evolution.deap_trees import TreeConverter
 from shapebreeder.evolution.fitness import nearest_pick, tree_distances
 from shapebreeder.evolution.forest import Forest
+from shapebreeder.evolution.operators import gen_half_and_half
 from shapebreeder.evolution.samples import MAX_MODEL_SAMPLES, model_samples, paper_grid
 from shapebreeder.expr import validate_genome
 from shapebreeder.expr.numeric import displacement
@@ -42,8 +49,7 @@ def test_distances_agree_with_expr_numeric(mode, where):
     population = members(forest, mode)
     behaviours = Behaviours(forest, samples, mode, 5.0)
     picks = population[1:3]
-    references = np.stack([behaviours.features(p) for p in picks])
-    nearest, reach = behaviours.scan(population, references)
+    nearest, reach = behaviours.scan(population, picks)
     truth = [expected(forest, m, mode, samples) for m in population]
     truth_picks = [expected(forest, p, mode, samples) for p in picks]
     for k, value in enumerate(truth):
@@ -110,3 +116,25 @@ def test_offspring_move_towards_the_pick(method):
     old, _ = nearest_pick("paper", before, forest_members, [state.members[state.ids.index(pick)]])
     new, _ = nearest_pick("paper", behaviours, after.members, [pick_member])
     assert np.median(new) < np.median(old)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10**9), st.sampled_from(["uniform", "axes", "normal"]), st.booleans())
+def test_scoring_by_parts_equals_scoring_point_by_point(seed, mode, on_model):
+    rng = random.Random(seed)
+    samples = model_samples(sphere_model(300)) if on_model else paper_grid()
+    forest = Forest()
+    converter = TreeConverter(forest)
+    width = 3 if mode == "axes" else 1
+    population = [
+        tuple(converter.root(gp.PrimitiveTree(gen_half_and_half(0, 5, rng))) for _ in range(width)) for _ in range(30)
+    ]
+    behaviours = Behaviours(forest, samples, mode, 2.0)
+    picks = population[:2]
+    nearest, reach = behaviours.scan(population, picks)
+    rows, finite = behaviours.batch(population)
+    references = rows[:2].astype(np.float64)
+    for k, row in enumerate(rows.astype(np.float64)):
+        want = min(((row - r) ** 2).sum() for r in references) * behaviours.weight
+        assert nearest[k] == pytest.approx(want, rel=1e-6, abs=1e-4 * (1 + want))
+        assert reach[k] >= np.abs(row).max() - 1e-6
