@@ -145,11 +145,12 @@ def step(state: State, picks: Sequence[str], generations: int = 1, model: Any = 
 
 
 def seed(state: State, genome: Genome) -> State:
-    """Put ``genome`` into the population; the next step shows it after the picks.
+    """Put ``genome`` into the population and on show at once (seeds first, the
+    last of the nine making room), and again in the next step's nine after the
+    picks, whether or not it is picked; it survives that step unchanged.
 
     A uniform genome joins an axes run as (f, f, f), the same deformation; any
-    other mode mismatch raises InvalidSeed.  Until shown, a seed survives steps
-    unchanged and may be picked by its id.
+    other mode mismatch raises InvalidSeed.
     """
     params = state.params
     if not isinstance(genome, Genome):
@@ -165,10 +166,12 @@ def seed(state: State, genome: Genome) -> State:
     forest = state.forest.copy()
     member = tuple(forest.add(tree) for tree in trees)
     ident = str(state.next_id)
+    pending = state.pending_seeds + [ident]
+    seeds_first = pending[: params.shown]
+    shown = seeds_first + [i for i in state.shown_ids if i not in pending][: params.shown - len(seeds_first)]
     return State(
         params, state.generation, forest, state.ids + [ident], state.members + [member],
-        list(state.shown_ids), state.random_state, state.next_id + 1,
-        state.pending_seeds + [ident], list(state.history),
+        shown, state.random_state, state.next_id + 1, pending, list(state.history),
     )  # fmt: skip
 
 

@@ -11,9 +11,9 @@ SINE = validate_genome({"mode": "uniform", "trees": [["sin", ["mul", "y", "t"]]]
 def test_the_seed_is_shown_after_the_picks(state):
     seeded = seed(state, SINE)
     ident = seeded.pending_seeds[0]
-    assert seeded.shown_ids == state.shown_ids  # shown at the next step
+    assert seeded.shown_ids == [ident] + state.shown_ids[:8]  # on show at once...
     assert seeded.individual(ident).genome == SINE
-    after = step(seeded, [state.shown_ids[5]])
+    after = step(seeded, [state.shown_ids[5]])  # ... and after the picks next time
     assert after.shown_ids[:2] == [state.shown_ids[5], ident]
     assert after.individual(ident).genome == SINE
     assert after.pending_seeds == []
@@ -29,11 +29,12 @@ def test_seeds_beyond_the_nine_wait_for_the_next_step(state):
     seeded = state
     for k in range(12):
         seeded = seed(seeded, validate_genome({"mode": "uniform", "trees": [["mul", float(k + 1), "x"]]}))
-    after = step(seeded, [state.shown_ids[0]])
-    assert after.shown_ids[1:] == seeded.pending_seeds[:8]
-    assert after.pending_seeds == seeded.pending_seeds[8:]
+    assert seeded.shown_ids == seeded.pending_seeds[:9]
+    after = step(seeded, [seeded.pending_seeds[0]])
+    assert after.shown_ids == seeded.pending_seeds[:9]
+    assert after.pending_seeds == seeded.pending_seeds[9:]
     again = step(after, [after.shown_ids[0]])
-    assert again.shown_ids[1:5] == seeded.pending_seeds[8:]
+    assert again.shown_ids[1:4] == seeded.pending_seeds[9:]
 
 
 def test_a_uniform_seed_joins_an_axes_run_as_three_equal_trees():
