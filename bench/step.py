@@ -193,7 +193,8 @@ def main() -> int:
     growth = 3 if args.quick else 10
 
     pset, toolbox, population = prototype_population(100, growth)
-    runs = [prototype_step(pset, toolbox, population, sample=10 if args.quick else None) for _ in range(1 if args.quick else 2)]
+    sample = 10 if args.quick else None
+    runs = [prototype_step(pset, toolbox, population, sample) for _ in range(1 if args.quick else 2)]
     proto = {key: min(run[key] for run in runs) for key in runs[0]}
     state = evolved_state(100, growth)
     ours = engine_breakdown(state, repeats)

@@ -3,9 +3,10 @@
 ``Behaviours`` evaluates a forest's nodes with the primitive table's numpy
 functions (the same table the shader is built from), each distinct subtree once
 per request, children before parents.  Node values keep the broadcast shape of the
-variables they depend on; only whole individuals are spread to every point, a
-batch at a time, so a population of 10,000 never needs 10,000 full arrays at once.
-Nothing outlives the request: the server keeps no state between requests.
+variables they depend on (a subtree of x alone is ten numbers on the paper grid),
+and scoring works on those shapes too (see ``_scan_parts``): a population of
+10,000 is scored without spreading its members over the 10,000 points.  Nothing
+outlives the request: the server keeps no state between requests.
 """
 
 from __future__ import annotations
@@ -267,7 +268,7 @@ class Behaviours:
         found = self._marginals.get(key)
         if found is None:
             full = self.samples.shape
-            own = part_shape if len(part_shape) == len(full) else (1,) * len(full)
+            own = (1,) * (len(full) - len(part_shape)) + tuple(part_shape)  # numpy's broadcasting
             axes = tuple(a for a, n in enumerate(own) if n == 1 and full[a] != 1)
             found = self._marginals[key] = np.asarray(full_array).sum(axis=axes, keepdims=True).reshape(-1)
         return found

@@ -12,7 +12,7 @@ operators.py), not DEAP ephemerals, whose generator function is process-global.
 
 from __future__ import annotations
 
-from deap import base, creator, gp
+from deap import creator, gp
 
 from ..expr.primitives import PRIMITIVES, VARIABLES
 from .forest import CONSTANT, Forest

@@ -41,7 +41,8 @@ class _Run:
         self.toolbox = make_toolbox(params, self.rng)
         self.forest = forest
         self.converter = TreeConverter(forest)
-        self.behaviours = Behaviours(forest, samples_for(params, _checked_model(model)), params.mode, params.max_displacement)
+        samples = samples_for(params, _checked_model(model))
+        self.behaviours = Behaviours(forest, samples, params.mode, params.max_displacement)
 
     def fresh_member(self) -> Member:
         return tuple(self.converter.root(self.toolbox.tree()) for _ in range(self.width))
@@ -76,7 +77,9 @@ class _Run:
     def showcase(self, members: list[Member], forced: list[int], ranked: Sequence[int], reach) -> Showcase:
         return choose_nine(self.behaviours, members, forced, ranked, reach, self.params.shown)
 
-    def fill(self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int) -> int:
+    def fill(
+        self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int
+    ) -> int:
         """Fresh random live individuals in place of the worst ``replaceable`` until
         the showcase is full; return the next free id number."""
         tries = 0

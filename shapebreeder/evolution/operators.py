@@ -92,7 +92,9 @@ def mut_uniform(tree: gp.PrimitiveTree, expr: Callable[[], list], rng: random.Ra
     return (tree,)
 
 
-def static_limit(children: Sequence, parents: Sequence, height: Callable[[object], int], max_value: int, rng: random.Random) -> list:
+def static_limit(
+    children: Sequence, parents: Sequence, height: Callable[[object], int], max_value: int, rng: random.Random
+) -> list:
     """gp.staticLimit's rule: a child higher than ``max_value`` is replaced by one
     of the operator's parents (as they were before it ran), chosen at random.
 
