@@ -138,3 +138,17 @@ def test_scoring_by_parts_equals_scoring_point_by_point(seed, mode, on_model):
         want = min(((row - r) ** 2).sum() for r in references) * behaviours.weight
         assert nearest[k] == pytest.approx(want, rel=1e-6, abs=1e-4 * (1 + want))
         assert reach[k] >= np.abs(row).max() - 1e-6
+
+
+def test_the_functions_used_are_the_tables():
+    from shapebreeder.evolution.behaviour import _FUNCTIONS
+    from shapebreeder.expr.primitives import PRIMITIVES
+
+    rng = np.random.default_rng(0)
+    special = np.array([0.0, -0.0, 1e-7, -1e-7, 1e-6, 1.0, -1.0, 1e19, -1e19, 1e30, 3e38], dtype=np.float32)
+    values = np.concatenate([special, rng.normal(scale=20, size=200).astype(np.float32)])
+    a, b = np.meshgrid(values, values)
+    with np.errstate(all="ignore"):
+        for name, primitive in PRIMITIVES.items():
+            args = (a, b)[: primitive.arity]
+            np.testing.assert_array_equal(_FUNCTIONS[name](*args), primitive.numpy(*args), err_msg=name)
