@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ..expr.numeric import grid_variables
 from ..expr.primitives import VARIABLES
 from .params import Params
 
@@ -42,12 +43,8 @@ class Samples:
 
 def paper_grid() -> Samples:
     """10 x 10 x 10 x 10 evenly spaced values of x, y, z, t over [-10, 10]."""
-    axis = np.linspace(*GRID_RANGE, GRID_STEPS, dtype=DTYPE)
-    variables = {
-        name: axis.reshape([GRID_STEPS if i == k else 1 for k in range(len(VARIABLES))])
-        for i, name in enumerate(VARIABLES)
-    }
-    return Samples(variables, (GRID_STEPS,) * len(VARIABLES))
+    variables = grid_variables(GRID_STEPS, *GRID_RANGE, dtype=DTYPE)
+    return Samples(variables, np.broadcast_shapes(*(v.shape for v in variables.values())))
 
 
 def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SAMPLES) -> Samples:
