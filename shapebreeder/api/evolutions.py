@@ -56,9 +56,10 @@ def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
     )
 
 
-def _mesh_for(params: dict, model_id: str | None):
-    needs_model = params.get("fitness") == "model" or params.get("mode") == "normal"
-    return model_mesh(model_id or DEFAULT_MODEL_ID) if needs_model else None
+def _mesh_for(model_id: str | None):
+    # Always handed over: fitness methods and mode "normal" may use the model's own
+    # vertices; the parsed mesh is cached per process, so this costs nothing per step.
+    return model_mesh(model_id or DEFAULT_MODEL_ID)
 
 
 def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
@@ -72,14 +73,11 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 @endpoint(bp, "POST", "/evolutions", "Start an evolution (generation 0, nine shown)",
           body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,))
 def create(body: CreateEvolutionIn):
-    raw_params = dict(body.params)
-    model_id = raw_params.pop("model_id", None) or DEFAULT_MODEL_ID
-    if not isinstance(model_id, str):
-        raise Problem(422, "Invalid evolution parameters", "params.model_id must be a model id")
-    params = engine.Params.from_json(raw_params)
+    model_id = body.params.model_id or DEFAULT_MODEL_ID
+    params = engine.Params.from_json(body.params.engine_json())
     model_store.get(database(), model_id)  # 404 for an unknown model, before any work
     seed = _seed_genome(body.seed_perturbation_id, body.seed_genome)
-    mesh = _mesh_for(params.to_json(), model_id)
+    mesh = _mesh_for(model_id)
     state = engine.start(params, model=mesh)
     if seed is not None:
         state = engine.seed(state, seed)
@@ -89,13 +87,13 @@ def create(body: CreateEvolutionIn):
     return evolution_out(record)
 
 
-@endpoint(bp, "GET", "/evolutions/<evolution_id>", "The evolution at its current generation",
+@endpoint(bp, "GET", "/evolutions/<token:evolution_id>", "The evolution at its current generation",
           response=EvolutionOut, errors=(404,))
 def read(evolution_id: str):
     return evolution_out(store.load(database(), evolution_id))
 
 
-@endpoint(bp, "POST", "/evolutions/<evolution_id>/steps", "Breed the next generation(s) from the picks",
+@endpoint(bp, "POST", "/evolutions/<token:evolution_id>/steps", "Breed the next generation(s) from the picks",
           body=StepIn, response=EvolutionOut, errors=(404, 409))
 def step(evolution_id: str, body: StepIn):
     record = store.load(database(), evolution_id)
@@ -107,14 +105,14 @@ def step(evolution_id: str, body: StepIn):
                       f"generations × population must be at most {MAX_WORK_PER_REQUEST:,}; "
                       f"ask for at most {max(1, MAX_WORK_PER_REQUEST // population)} generations")
     state = engine.State.from_json(record.state)
-    mesh = _mesh_for(record.params, record.model_id)
+    mesh = _mesh_for(record.model_id)
     new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh)
     shown = [individual_json(i) for i in new_state.shown]
     record = store.advance(database(), record, new_state.generation, shown, list(body.picks), new_state.to_json())
     return evolution_out(record)
 
 
-@endpoint(bp, "POST", "/evolutions/<evolution_id>/seeds", "Put a perturbation or genome into the population",
+@endpoint(bp, "POST", "/evolutions/<token:evolution_id>/seeds", "Put a perturbation or genome into the population",
           body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409))
 def add_seed(evolution_id: str, body: SeedIn):
     record = store.load(database(), evolution_id)
@@ -125,7 +123,7 @@ def add_seed(evolution_id: str, body: SeedIn):
     return evolution_out(store.load(database(), evolution_id))
 
 
-@endpoint(bp, "GET", "/evolutions/<evolution_id>/generations/<int:number>", "One generation of the history",
+@endpoint(bp, "GET", "/evolutions/<token:evolution_id>/generations/<id:number>", "One generation of the history",
           response=GenerationOut, errors=(404,))
 def generation(evolution_id: str, number: int):
     row = store.load_generation(database(), evolution_id, number)
@@ -133,7 +131,7 @@ def generation(evolution_id: str, number: int):
                          picks=row.picks, created_at=_utc(row.created_at))
 
 
-@endpoint(bp, "POST", "/evolutions/<evolution_id>/branches", "A new evolution going on from an earlier generation",
+@endpoint(bp, "POST", "/evolutions/<token:evolution_id>/branches", "A new evolution going on from an earlier generation",
           body=BranchIn, response=EvolutionOut, status=201, errors=(404,))
 def branch(evolution_id: str, body: BranchIn):
     source = store.load(database(), evolution_id)
