@@ -16,10 +16,33 @@ from typing import Any, Callable
 
 from flask import Blueprint, Response, request
 from pydantic import BaseModel
+from werkzeug.routing import BaseConverter, IntegerConverter
 
 from .problems import Problem
+from .schemas import MAX_DB_ID, TOKEN_PATTERN, TREE_MARKER, TREE_REF, TREE_SCHEMA
 
 JSON_TYPE = "application/json"
+PROBLEM_TYPE = "application/problem+json"
+
+
+class IdConverter(IntegerConverter):
+    """``<id:name>``: a database integer (0..2**31-1); anything else matches no route (404)."""
+
+    def __init__(self, map, **kwargs):
+        super().__init__(map, min=0, max=MAX_DB_ID)
+
+
+class TokenConverter(BaseConverter):
+    """``<token:name>``: an evolution or model id, URL-safe characters only."""
+
+    regex = TOKEN_PATTERN.strip("^$")
+
+
+CONVERTERS = {"id": IdConverter, "token": TokenConverter}
+_PATH_SCHEMAS = {
+    "id": {"type": "integer", "minimum": 0, "maximum": MAX_DB_ID},
+    "token": {"type": "string", "pattern": TOKEN_PATTERN},
+}
 
 
 @dataclass
@@ -32,7 +55,7 @@ class EndpointSpec:
     response: type[BaseModel] | None
     status: int
     errors: tuple[int, ...]
-    content_type: str = JSON_TYPE
+    content_type: str | tuple[str, ...] = JSON_TYPE
 
 
 REGISTRY: list[EndpointSpec] = []
@@ -61,7 +84,7 @@ def endpoint(
     response: type[BaseModel] | None = None,
     status: int = 200,
     errors: tuple[int, ...] = (),
-    content_type: str = JSON_TYPE,
+    content_type: str | tuple[str, ...] = JSON_TYPE,
 ) -> Callable:
     spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type)
     REGISTRY.append(spec)
@@ -91,12 +114,13 @@ def endpoint(
 _PATH_PARAM = re.compile(r"<(?:(\w+):)?(\w+)>")
 _ERROR_TITLES = {
     400: "Bad request",
+    403: "Forbidden",
     404: "Not found",
     409: "Conflict",
     413: "Too large",
     415: "Wrong content type",
     422: "Invalid input",
-    429: "Too many requests",
+    429: "Too many requests (rate limit on writes)",
 }
 
 
@@ -112,7 +136,8 @@ def openapi_document(prefix: str = "") -> dict:
                 "status": {"type": "integer"},
                 "detail": {"type": "string"},
             },
-        }
+        },
+        "Tree": TREE_SCHEMA,
     }
 
     def ref(model: type[BaseModel], mode: str) -> dict:
@@ -122,19 +147,19 @@ def openapi_document(prefix: str = "") -> dict:
         return {"$ref": f"#/components/schemas/{model.__name__}"}
 
     paths: dict[str, dict] = {}
+    problem = {PROBLEM_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}}
     for spec in REGISTRY:
         path = prefix + _PATH_PARAM.sub(lambda m: "{" + m.group(2) + "}", spec.rule)
         operation: dict[str, Any] = {"summary": spec.summary, "responses": {}}
         parameters = [
-            {
-                "name": m.group(2),
-                "in": "path",
-                "required": True,
-                "schema": {"type": "integer" if m.group(1) == "int" else "string"},
-            }
+            {"name": m.group(2), "in": "path", "required": True, "schema": _PATH_SCHEMAS.get(m.group(1), {"type": "string"})}
             for m in _PATH_PARAM.finditer(spec.rule)
         ]
+        errors = set(spec.errors)
+        if parameters:
+            errors.add(404)
         if spec.query is not None:
+            errors.add(422)
             query_schema = spec.query.model_json_schema()
             for name, prop in query_schema.get("properties", {}).items():
                 parameters.append(
@@ -143,19 +168,32 @@ def openapi_document(prefix: str = "") -> dict:
         if parameters:
             operation["parameters"] = parameters
         if spec.body is not None:
+            errors |= {400, 413, 415, 422}
             operation["requestBody"] = {"required": True, "content": {JSON_TYPE: {"schema": ref(spec.body, "validation")}}}
-        if spec.response is not None:
-            content = {spec.content_type: {"schema": ref(spec.response, "serialization")}}
-        else:
-            content = {spec.content_type: {"schema": {}}}
-        operation["responses"][str(spec.status)] = {"description": "OK", "content": content}
-        problem = {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
-        for code in sorted(set(spec.errors) | ({415, 400, 413, 422} if spec.body else set())):
+        if spec.method in ("POST", "DELETE"):
+            errors.add(429)
+        types = (spec.content_type,) if isinstance(spec.content_type, str) else spec.content_type
+        schema = ref(spec.response, "serialization") if spec.response is not None else {}
+        ok: dict[str, Any] = {"description": "OK"}
+        if spec.status != 204:
+            ok["content"] = {t: {"schema": schema} for t in types}
+        operation["responses"][str(spec.status)] = ok
+        for code in sorted(errors):
             operation["responses"][str(code)] = {"description": _ERROR_TITLES.get(code, "Error"), "content": problem}
         paths.setdefault(path, {})[spec.method.lower()] = operation
-    return {
+    return _with_tree_refs({
         "openapi": "3.1.0",
         "info": {"title": "shapebreeder", "version": "1"},
         "paths": paths,
         "components": {"schemas": schemas},
-    }
+    })
+
+
+def _with_tree_refs(node: Any) -> Any:
+    if node == TREE_MARKER:
+        return dict(TREE_REF)
+    if isinstance(node, dict):
+        return {key: _with_tree_refs(value) for key, value in node.items()}
+    if isinstance(node, list):
+        return [_with_tree_refs(value) for value in node]
+    return node

@@ -38,7 +38,7 @@ def list_models(query: PageQuery):
     return ModelList(items=[ModelSummary(**summary(r)) for r in rows], total=total, next=next_cursor)
 
 
-@endpoint(bp, "GET", "/models/<model_id>", "One model with its three.js JSON", response=ModelOut, errors=(404,))
+@endpoint(bp, "GET", "/models/<token:model_id>", "One model with its three.js JSON", response=ModelOut, errors=(404,))
 def get_model(model_id: str):
     row = store.get(database(), model_id)
     # The geometry is stored as JSON text: splice it instead of parsing megabytes.
@@ -57,7 +57,7 @@ def upload(body: ModelIn):
     return ModelCreated(**summary(row), owner_token=token)
 
 
-@endpoint(bp, "DELETE", "/models/<model_id>", "Delete a model with its owner token (Authorization: Bearer)",
+@endpoint(bp, "DELETE", "/models/<token:model_id>", "Delete a model with its owner token (Authorization: Bearer)",
           status=204, errors=(403, 404))
 def delete_model(model_id: str):
     if not store.delete(database(), model_id, bearer_token()):

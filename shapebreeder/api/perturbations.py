@@ -88,14 +88,14 @@ def create(body: PerturbationIn):
     return PerturbationCreated(**_out(row, thumbnail is not None), owner_token=token)
 
 
-@endpoint(bp, "GET", "/perturbations/<int:perturbation_id>", "One saved perturbation",
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>", "One saved perturbation",
           response=PerturbationOut, errors=(404,))
 def read(perturbation_id: int):
     row = store.get(database(), perturbation_id)
     return PerturbationOut(**_out(row, row.thumbnail is not None))
 
 
-@endpoint(bp, "DELETE", "/perturbations/<int:perturbation_id>", "Delete with the owner token (Authorization: Bearer)",
+@endpoint(bp, "DELETE", "/perturbations/<id:perturbation_id>", "Delete with the owner token (Authorization: Bearer)",
           status=204, errors=(403, 404))
 def delete(perturbation_id: int):
     if not store.delete(database(), perturbation_id, bearer_token()):
@@ -103,7 +103,7 @@ def delete(perturbation_id: int):
     return Response(status=204)
 
 
-@endpoint(bp, "GET", "/perturbations/<int:perturbation_id>/thumbnail.png", "The thumbnail PNG",
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/thumbnail.png", "The thumbnail PNG",
           errors=(404,), content_type="image/png")
 def thumbnail(perturbation_id: int):
     data = store.thumbnail(database(), perturbation_id)
@@ -114,15 +114,15 @@ def thumbnail(perturbation_id: int):
     return response
 
 
-@endpoint(bp, "GET", "/perturbations/<int:perturbation_id>/shader", "Shader code: three.js, GLSL ES 3.00 or Godot 4",
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/shader", "Shader code: three.js, GLSL ES 3.00 or Godot 4",
           query=ShaderQuery, response=ShaderOut, errors=(400, 404))
 def shader(perturbation_id: int, query: ShaderQuery):
     genome = validate_genome(store.get(database(), perturbation_id).genome)
     return ShaderOut(target=query.target, filename=SHADER_FILES[query.target], code=glsl.TARGETS[query.target](genome))
 
 
-@endpoint(bp, "GET", "/perturbations/<int:perturbation_id>/bake", "The perturbation baked onto a model at time t",
-          query=BakeQuery, errors=(400, 404), content_type="model/gltf-binary")
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/bake", "The perturbation baked onto a model at time t",
+          query=BakeQuery, errors=(400, 404), content_type=tuple(baking.FORMATS.values()))
 def bake(perturbation_id: int, query: BakeQuery):
     row = store.get(database(), perturbation_id)
     genome = validate_genome(row.genome)

@@ -4,9 +4,27 @@ from __future__ import annotations
 
 import unicodedata
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    WithJsonSchema,
+    model_validator,
+)
+
+from ..evolution.params import FITNESS_METHODS, MAX_SEED, Params
+from ..expr.primitives import PRIMITIVES, VARIABLES
+from ..expr.tree import MAX_CONSTANT, MAX_DEPTH, MAX_NODES, MODES
+
+# Every integer id in the database is a 32-bit column on PostgreSQL; larger numbers
+# are refused here rather than overflowing in the driver.
+MAX_DB_ID = 2**31 - 1
+# Evolution ids, owner tokens and model ids are URL-safe tokens (secrets.token_urlsafe).
+TOKEN_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
 
 
 class Strict(BaseModel):
@@ -21,21 +39,90 @@ def clean_label(value: str, field: str) -> str:
     return value
 
 
+def _label(field: str, max_length: int, blank_ok: bool = False):
+    def check(value: str) -> str:
+        value = clean_label(value, field)
+        if not value and not blank_ok:
+            raise ValueError(f"{field} must not be blank")
+        # NFC can lengthen a string (U+0958 becomes two code points): check again.
+        if len(value) > max_length:
+            raise ValueError(f"{field} must be at most {max_length} characters")
+        return value
+
+    return AfterValidator(check)
+
+
+def _printable(value: str) -> str:
+    """Query text: no control characters or lone surrogates (no database stores them)."""
+    if any(unicodedata.category(c) in ("Cc", "Cs") for c in value):
+        raise ValueError("must not contain control characters")
+    return value
+
+
+def _whole(value: Any) -> Any:
+    # As the engine reads integers: a JSON true or "100" is not a number; 50.0 is 50.
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError("must be an integer")
+    if isinstance(value, float):
+        if not value.is_integer():
+            raise ValueError("must be a whole number")
+        return int(value)
+    return value
+
+
+Whole = Annotated[int, BeforeValidator(_whole)]
+Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+DbId = Annotated[int, Field(ge=1, le=MAX_DB_ID)]
+Token = Annotated[str, Field(pattern=TOKEN_PATTERN)]
+QueryText = Annotated[str, AfterValidator(_printable)]
+
 # --- expressions ------------------------------------------------------------------
+
+_UNARY = sorted(name for name, p in PRIMITIVES.items() if p.arity == 1)
+_BINARY = sorted(name for name, p in PRIMITIVES.items() if p.arity == 2)
+TREE_REF = {"$ref": "#/components/schemas/Tree"}
+# The tree grammar as JSON Schema, for the OpenAPI document.  Depth and size limits
+# cannot be said in JSON Schema; the validator (expr.tree) enforces them.
+TREE_SCHEMA = {
+    "description": f"An expression tree: a constant, a variable, or [function, argument trees...]; "
+                   f"at most {MAX_DEPTH} deep and {MAX_NODES} nodes",
+    "anyOf": [
+        {"type": "number", "minimum": -MAX_CONSTANT, "maximum": MAX_CONSTANT},
+        {"type": "string", "enum": list(VARIABLES)},
+        {"type": "array", "minItems": 2, "maxItems": 2, "prefixItems": [{"enum": _UNARY}, TREE_REF]},
+        {"type": "array", "minItems": 3, "maxItems": 3, "prefixItems": [{"enum": _BINARY}, TREE_REF, TREE_REF]},
+    ],
+}
+# pydantic resolves a "$ref" it is handed; this marker becomes TREE_REF in the document.
+TREE_MARKER = {"x-shapebreeder-tree": True}
+TreeJson = Annotated[Any, WithJsonSchema(TREE_MARKER)]
+Mode = Literal["uniform", "axes", "normal"]
 
 
 class GenomeIn(Strict):
-    mode: Literal["uniform", "axes", "normal"] = "uniform"
-    trees: list[Any] = Field(min_length=1, max_length=3, description="nested-array trees, e.g. [\"sin\", \"x\"]")
+    mode: Mode = "uniform"
+    trees: list[TreeJson] = Field(min_length=1, max_length=3,
+                                  description="one tree, or three for mode axes (x, y, z)")
+
+    @model_validator(mode="after")
+    def _count(self):
+        if len(self.trees) != MODES[self.mode]:
+            raise ValueError(f"mode {self.mode} takes {MODES[self.mode]} tree(s), got {len(self.trees)}")
+        return self
+
+
+class GenomeOut(BaseModel):
+    mode: Mode
+    trees: list[TreeJson]
 
 
 class ParseIn(Strict):
-    text: str = Field(max_length=10_000, description="infix text, e.g. sin(y * t)")
-    mode: Literal["uniform", "axes", "normal"] = "uniform"
+    text: str = Field(max_length=10_000, description="infix text, e.g. sin(y * t); for axes three separated by ';'")
+    mode: Mode = "uniform"
 
 
 class ExpressionOut(BaseModel):
-    genome: dict
+    genome: GenomeOut
     text: str
     glsl: str
 
@@ -60,16 +147,74 @@ class PrimitivesOut(BaseModel):
 
 class IndividualOut(BaseModel):
     id: str
-    genome: dict
+    genome: GenomeOut
     text: str
     glsl: str
+
+
+_DEFAULTS = Params()
+
+
+class EvolutionParamsIn(Strict):
+    """The engine's Params (evolution/params.py), field for field, range for range.
+
+    The engine validates again (it is the source of truth); tests/api check that the
+    two accept and refuse the same parameters.
+    """
+
+    population: Whole = Field(_DEFAULTS.population, ge=9, le=10_000)
+    shown: Whole = Field(_DEFAULTS.shown, ge=1, le=100, description="at most population")
+    mode: Mode = _DEFAULTS.mode
+    crossover: Number = Field(_DEFAULTS.crossover, ge=0.0, le=1.0)
+    mutation: Number = Field(_DEFAULTS.mutation, ge=0.0, le=1.0)
+    init_depth: tuple[Annotated[Whole, Field(ge=0, le=8)], Annotated[Whole, Field(ge=0, le=8)]] = Field(
+        _DEFAULTS.init_depth, description="[min, max] depth of the first generation's trees")
+    height_limit: Whole = Field(_DEFAULTS.height_limit, ge=1, le=MAX_DEPTH,
+                                description="at least init_depth's max")
+    tournament: Whole = Field(_DEFAULTS.tournament, ge=1, le=10_000, description="at most population")
+    fitness: Literal[FITNESS_METHODS] = _DEFAULTS.fitness  # type: ignore[valid-type]
+    seed: Whole | None = Field(None, ge=0, le=MAX_SEED, description="drawn at random when missing")
+    max_displacement: Number = Field(_DEFAULTS.max_displacement, ge=0.1, le=100.0)
+    model_id: Token | None = Field(None, description="the model it evolves on (default: human)")
+
+    @model_validator(mode="after")
+    def _together(self):
+        # The engine's cross-field rules, in the engine's order.
+        if self.shown > min(self.population, 100):
+            raise ValueError(f"shown must be at most population ({self.population})")
+        if self.init_depth[0] > self.init_depth[1]:
+            raise ValueError("init_depth's min is greater than its max")
+        if self.height_limit < self.init_depth[1]:
+            raise ValueError(f"height_limit must be at least init_depth's maximum ({self.init_depth[1]})")
+        if self.tournament > self.population:
+            raise ValueError(f"tournament must be at most population ({self.population})")
+        return self
+
+    def engine_json(self) -> dict:
+        """What the caller gave, for ``Params.from_json`` (which fills the defaults)."""
+        return self.model_dump(exclude_unset=True, exclude={"model_id"})
+
+
+class EvolutionParamsOut(BaseModel):
+    population: int
+    shown: int
+    mode: Mode
+    crossover: float
+    mutation: float
+    init_depth: tuple[int, int]
+    height_limit: int
+    tournament: int
+    fitness: str
+    seed: int
+    max_displacement: float
+    model_id: str | None
 
 
 class EvolutionOut(BaseModel):
     id: str
     generation: int
     version: int
-    params: dict
+    params: EvolutionParamsOut
     model_id: str | None
     branched_from: str | None = None
     shown: list[IndividualOut]
@@ -86,20 +231,21 @@ class GenerationOut(BaseModel):
 
 
 class CreateEvolutionIn(Strict):
-    params: dict[str, Any] = Field(default_factory=dict, description="population, mode, crossover, mutation, "
-                                   "init_depth, height_limit, tournament, fitness, seed, model_id; all optional")
-    seed_perturbation_id: int | None = Field(default=None, description="start seeded with this saved perturbation")
+    params: EvolutionParamsIn = Field(default_factory=EvolutionParamsIn, description="every field optional")
+    seed_perturbation_id: DbId | None = Field(default=None, description="start seeded with this saved perturbation")
     seed_genome: GenomeIn | None = None
 
 
 class StepIn(Strict):
-    picks: list[str] = Field(min_length=1, max_length=9, description="ids of the picked individuals")
-    generations: int = Field(default=1, ge=1, le=1000)
-    expected_version: int | None = Field(default=None, description="refuse with 409 unless the evolution is at this version")
+    picks: list[Annotated[str, Field(max_length=64)]] = Field(
+        min_length=1, max_length=9, description="ids of the picked individuals (of the nine shown)")
+    generations: Whole = Field(default=1, ge=1, le=1000, description="population × generations at most 200,000")
+    expected_version: Whole | None = Field(default=None, ge=1, le=MAX_DB_ID,
+                                           description="refuse with 409 unless the evolution is at this version")
 
 
 class SeedIn(Strict):
-    perturbation_id: int | None = None
+    perturbation_id: DbId | None = None
     genome: GenomeIn | None = None
 
     @model_validator(mode="after")
@@ -110,39 +256,26 @@ class SeedIn(Strict):
 
 
 class BranchIn(Strict):
-    generation: int = Field(ge=0)
+    generation: Whole = Field(ge=0, le=MAX_DB_ID)
 
 
 # --- gallery ----------------------------------------------------------------------
 
 
 class PerturbationIn(Strict):
-    name: str = Field(min_length=1, max_length=100)
-    note: str = Field(default="", max_length=1000)
+    name: Annotated[str, _label("name", 100)] = Field(min_length=1, max_length=100)
+    note: Annotated[str, _label("note", 1000, blank_ok=True)] = Field(default="", max_length=1000)
     genome: GenomeIn
-    model_id: str | None = Field(default=None, max_length=64)
-    parent_id: int | None = None
+    model_id: Token | None = None
+    parent_id: DbId | None = None
     thumbnail: str | None = Field(default=None, max_length=700_000, description="PNG as base64 or a data: URL")
-
-    @field_validator("name")
-    @classmethod
-    def _name(cls, value: str) -> str:
-        value = clean_label(value, "name")
-        if not value:
-            raise ValueError("name must not be blank")
-        return value
-
-    @field_validator("note")
-    @classmethod
-    def _note(cls, value: str) -> str:
-        return clean_label(value, "note")
 
 
 class PerturbationOut(BaseModel):
     id: int
     name: str
     note: str
-    genome: dict
+    genome: GenomeOut
     text: str
     model_id: str | None
     parent_id: int | None
@@ -154,17 +287,21 @@ class PerturbationCreated(PerturbationOut):
     owner_token: str
 
 
+CURSOR = Field(default=None, max_length=200, description="`next` of the page before (400 for any other text)")
+
+
 class PerturbationList(BaseModel):
     items: list[PerturbationOut]
-    total: int
+    total: int = Field(description="matches, counted up to total_limit")
+    total_is_exact: bool = Field(True, description="false when there are more than total (the count stopped)")
     next: str | None
 
 
 class PerturbationQuery(Strict):
-    q: str = Field(default="", max_length=100)
+    q: QueryText = Field(default="", max_length=100, description="words of the name, note or equation")
     sort: Literal["newest", "oldest"] = "newest"
     limit: int = Field(default=24, ge=1, le=100)
-    cursor: str | None = Field(default=None, max_length=100)
+    cursor: QueryText | None = CURSOR
 
 
 class ShaderQuery(Strict):
@@ -178,7 +315,7 @@ class ShaderOut(BaseModel):
 
 
 class BakeQuery(Strict):
-    model: str | None = Field(default=None, max_length=64)
+    model: Token | None = None
     t: float = Field(default=0.0, ge=-1e6, le=1e6, allow_inf_nan=False)
     amplitude: float = Field(default=1.0, ge=-100, le=100, allow_inf_nan=False)
     format: Literal["glb", "obj", "json"] = "glb"
@@ -188,16 +325,8 @@ class BakeQuery(Strict):
 
 
 class ModelIn(Strict):
-    name: str = Field(min_length=1, max_length=100)
-    model: dict[str, Any]
-
-    @field_validator("name")
-    @classmethod
-    def _name(cls, value: str) -> str:
-        value = clean_label(value, "name")
-        if not value:
-            raise ValueError("name must not be blank")
-        return value
+    name: Annotated[str, _label("name", 100)] = Field(min_length=1, max_length=100)
+    model: dict[str, Any] = Field(description="three.js JSON: Object format 4 (Mesh.toJSON()) or a BufferGeometry")
 
 
 class ModelSummary(BaseModel):
@@ -224,7 +353,7 @@ class ModelList(BaseModel):
 
 class PageQuery(Strict):
     limit: int = Field(default=50, ge=1, le=200)
-    cursor: str | None = Field(default=None, max_length=100)
+    cursor: QueryText | None = CURSOR
 
 
 class Health(BaseModel):
