@@ -362,7 +362,8 @@ class _Distances:
         marginal = marginal.reshape(len(self.fields), size)
         own = np.einsum("ij,ij->i", clamped, clamped) * (self.points // size)
         scale = own[:, None] + self.squares[None, :]
-        rows = scale - 2.0 * (clamped @ marginal.T)
+        # einsum, not @: numpy's own loop, where BLAS would spin up threads on a shared machine.
+        rows = scale - 2.0 * np.einsum("ij,kj->ik", clamped, marginal)
         for index in np.flatnonzero((rows <= self.RECOMPUTE_BELOW * scale).any(axis=1)):
             difference = (clamped[index].reshape(shape) - self.fields).reshape(len(self.fields), -1)
             rows[index] = np.einsum("ij,ij->i", difference, difference)
