@@ -307,11 +307,9 @@ class _Distances:
         self.shape = evaluator.shape
         fields = np.empty((len(references), *self.shape), dtype=np.float64)
         for row, reference in zip(fields, references):
-            if isinstance(reference, np.ndarray):
-                reference = np.asarray(reference, dtype=evaluator.dtype)
-            else:
-                reference = evaluator.clamped(reference, amplitude, max_displacement)
-            row[...] = reference
+            row[...] = reference if isinstance(reference, np.ndarray) else evaluator.clamped(
+                reference, amplitude, max_displacement
+            )
         self.fields = fields
         self.points = int(np.prod(self.shape, dtype=np.int64))
         flat = fields.reshape(len(fields), self.points)
@@ -383,15 +381,14 @@ def clamp_displacement(raw: np.ndarray, amplitude: float, max_displacement: floa
     """
     raw = np.asarray(raw)
     scaled = raw
-    if amplitude != 1.0:  # times 1 changes nothing, not even inf or nan
+    if np.ndim(amplitude) or amplitude != 1.0:  # times 1 changes nothing, not even inf or nan
         with np.errstate(all="ignore"):
             scaled = raw * np.asarray(amplitude, dtype=raw.dtype)
     finite = np.isfinite(scaled)
     if np.count_nonzero(finite) != finite.size:
         scaled = np.where(finite, scaled, np.zeros((), dtype=raw.dtype))
     limit = np.asarray(max_displacement, dtype=raw.dtype)
-    # np.minimum/np.maximum rather than np.clip: the same here, and much cheaper per call.
-    return np.minimum(np.maximum(scaled, -limit), limit)
+    return np.clip(scaled, -limit, limit)
 
 
 def displacement(
