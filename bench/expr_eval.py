@@ -4,13 +4,15 @@ Run alone: ``.venv/bin/python bench/expr_eval.py`` (``--quick`` for a smoke run)
 
 A seeded DEAP population over the same primitive set as shapebreeder.expr
 (half-and-half, depth 1-4, constants in [-1, 1), then ten generations of one-point
-crossover and uniform mutation under a static height limit of 17, with random
-selection, so the trees have grown to realistic sizes) is evaluated over the
-paper's sample grid, 10 x 10 x 10 x 10 values of x, y, z, t over [-10, 10]:
+crossover and uniform mutation under a static height limit of 17) is evaluated
+over the paper's sample grid, 10 x 10 x 10 x 10 values of x, y, z, t over
+[-10, 10].  Selection is random, so sizes drift rather than bloat and the
+population stays diverse: the hard case for us, since selection by similarity
+to a pick concentrates a population on shared subtrees, which we evaluate once.
 
 (a) the prototype way: ``gp.compile`` to a lambda, and a Python loop over the
     10,000 points, with the protected functions as plain Python;
-(b) shapebreeder.expr.numeric, on the same points.
+(b) shapebreeder.expr.numeric, on the same points (a fresh evaluator each run).
 
 Both must give the same numbers.  Then a population of 10,000 such trees is
 evaluated with our evaluator (each tree's squared distance to a reference, which
@@ -98,7 +100,7 @@ def primitive_set() -> gp.PrimitiveSet:
 
 
 def evolve(pset: gp.PrimitiveSet, population: int, generations: int, seed: int) -> list[gp.PrimitiveTree]:
-    """A seeded population grown by crossover and mutation (random selection)."""
+    """A seeded population varied by crossover and mutation (random selection)."""
     if not hasattr(creator, "BenchFitness"):
         creator.create("BenchFitness", base.Fitness, weights=(-1.0,))
         creator.create("BenchIndividual", gp.PrimitiveTree, fitness=creator.BenchFitness)
