@@ -15,6 +15,27 @@ def _database_url(args) -> str:
     return args.database or default_url()
 
 
+def gunicorn_settings(args) -> dict:
+    """What `serve` hands gunicorn: the address it was told (127.0.0.1 by default)."""
+    return {
+        "bind": f"{args.host}:{args.port}",
+        "workers": args.workers,
+        "worker_class": "gthread",
+        "threads": args.threads,
+        "timeout": 180,
+        "graceful_timeout": 30,
+        "accesslog": "-" if args.access_log else None,
+        # Request line and headers stay at gunicorn's limits; the body limit is Flask's
+        # MAX_CONTENT_LENGTH, checked before the body is read.
+        "limit_request_line": 8190,
+    }
+
+
+def app_settings(url: str) -> dict:
+    # DEBUG is never on when serving: Werkzeug's debugger runs code typed into a page.
+    return {"DATABASE_URL": url, "MIGRATE": False, "DEBUG": False}
+
+
 def serve(args) -> int:
     from .api import create_app
     from .storage.db import Database
@@ -23,27 +44,33 @@ def serve(args) -> int:
     url = _database_url(args)
     # Migrate once here, before any worker starts, so workers never race on it.
     upgrade(Database(url))
-    print(f"shapebreeder: serving on http://{args.host}:{args.port}/  (database: {url})", flush=True)
+    print(f"shapebreeder: serving on http://{args.host}:{args.port}/  (database: {_redacted(url)})", flush=True)
     if args.dev:
-        app = create_app({"DATABASE_URL": url, "MIGRATE": False})
+        app = create_app(app_settings(url))
         app.run(host=args.host, port=args.port, debug=False, threaded=True, use_reloader=False)
         return 0
     from gunicorn.app.base import BaseApplication
 
     class _Server(BaseApplication):
         def load_config(self):
-            self.cfg.set("bind", f"{args.host}:{args.port}")
-            self.cfg.set("workers", args.workers)
-            self.cfg.set("worker_class", "gthread")
-            self.cfg.set("threads", args.threads)
-            self.cfg.set("timeout", 180)
-            self.cfg.set("accesslog", "-" if args.access_log else None)
+            for name, value in gunicorn_settings(args).items():
+                self.cfg.set(name, value)
 
         def load(self):
-            return create_app({"DATABASE_URL": url, "MIGRATE": False})
+            return create_app(app_settings(url))
 
     _Server().run()
     return 0
+
+
+def _redacted(url: str) -> str:
+    """The URL without its password, for logs."""
+    from sqlalchemy.engine import make_url
+
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001 - a log line must not fail the start
+        return "(database URL)"
 
 
 def init_db(args) -> int:
@@ -52,7 +79,7 @@ def init_db(args) -> int:
 
     url = _database_url(args)
     upgrade(Database(url))
-    print(f"database ready: {url}")
+    print(f"database ready: {_redacted(url)}")
     return 0
 
 
@@ -102,7 +129,7 @@ def shader_command(args) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="shapebreeder", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -139,7 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     shader_parser.add_argument("--database")
     shader_parser.set_defaults(run=shader_command)
 
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     return args.run(args)
 
 

@@ -47,7 +47,8 @@ def sqlite_url(tmp_path) -> str:
 
 @pytest.fixture
 def app(database_url):
-    app = create_app({"DATABASE_URL": database_url, "TESTING": True})
+    # The rate limit is off here; tests/api/test_security.py turns it on where it is the subject.
+    app = create_app({"DATABASE_URL": database_url, "TESTING": True, "RATE_LIMIT": "off"})
     yield app
     app.extensions["shapebreeder.database"].dispose()
 

@@ -12,7 +12,7 @@ from ..storage.migrate import upgrade
 from . import docs, evolutions, meta, models, perturbations
 from .endpoints import CONVERTERS
 from .problems import Problem, register_error_handlers
-from .security import register_security_headers
+from .security import register_security, settings_from_environment
 
 STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 MAX_BODY_BYTES = 50 * 1024 * 1024 + 64 * 1024  # a 50 MB model plus its envelope
@@ -22,10 +22,13 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
     """Make the app; ``test_config`` lays settings over the defaults.
 
     Settings: DATABASE_URL (default SHAPEBREEDER_DATABASE_URL or a SQLite file under
-    ./instance), MIGRATE (run Alembic upgrades at start, default True).
+    ./instance), MIGRATE (run Alembic upgrades at start, default True), and those of
+    security.py (CORS_ORIGINS, RATE_LIMIT, RATE_LIMIT_STORAGE, PROXY_HOPS).  DEBUG is
+    off whatever FLASK_DEBUG says: the debugger runs code typed into a page.
     """
     app = Flask(__name__, static_folder=None)
-    app.config.update(DATABASE_URL=default_url(), MIGRATE=True, MAX_CONTENT_LENGTH=MAX_BODY_BYTES, JSON_SORT_KEYS=False)
+    app.config.update(DATABASE_URL=default_url(), MIGRATE=True, MAX_CONTENT_LENGTH=MAX_BODY_BYTES, JSON_SORT_KEYS=False,
+                      DEBUG=False, **settings_from_environment())
     if test_config:
         app.config.update(test_config)
     database = Database(app.config["DATABASE_URL"])
@@ -37,7 +40,7 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
     for blueprint in (meta.bp, docs.bp, evolutions.bp, perturbations.bp, models.bp):
         app.register_blueprint(blueprint, url_prefix="/api")
     register_error_handlers(app)
-    register_security_headers(app)
+    register_security(app)
 
     @app.route("/api/<path:_anything>", methods=["GET", "POST", "PUT", "PATCH", "DELETE"])
     def _unknown_api(_anything):

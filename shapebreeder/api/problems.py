@@ -84,7 +84,11 @@ def register_error_handlers(app: Flask) -> None:
 
     @app.errorhandler(HTTPException)
     def _http(error: HTTPException):
-        return problem_response(error.code or 500, error.name, error.description or error.name)
+        response = problem_response(error.code or 500, error.name, error.description or error.name)
+        for name, value in error.get_headers():  # Allow on a 405, Retry-After on a 429
+            if name.lower() not in ("content-type", "content-length"):
+                response.headers[name] = value
+        return response
 
     @app.errorhandler(Exception)
     def _unexpected(error: Exception):

@@ -1,8 +1,30 @@
-"""Security headers on every response."""
+"""Who may do what from where: security headers on every response, CORS (closed unless
+configured), and a rate limit on writes.
+
+Settings (app config, defaulting to environment variables):
+- CORS_ORIGINS (SHAPEBREEDER_CORS_ORIGINS): comma-separated origins allowed to call the
+  API from another site, e.g. ``https://a.example,https://b.example``; default none.
+- RATE_LIMIT (SHAPEBREEDER_RATE_LIMIT): writes (POST, DELETE) per client address, in
+  flask-limiter's notation (``60/minute``, ``1000/hour;60/minute``); ``off`` disables it.
+- RATE_LIMIT_STORAGE (SHAPEBREEDER_RATE_LIMIT_STORAGE): where the counts live; the default
+  ``memory://`` is per process, so several processes or hosts share one store such as
+  ``redis://host:6379/0``.
+- PROXY_HOPS (SHAPEBREEDER_PROXY_HOPS): how many trusted proxies set X-Forwarded-For in
+  front of the server (0: none; behind one load balancer, 1).  The client address that
+  the rate limit counts comes from there.
+"""
 
 from __future__ import annotations
 
-from flask import Flask
+import os
+
+from flask import Flask, request
+from flask_limiter import Limiter
+from flask_limiter.util import get_remote_address
+from werkzeug.middleware.proxy_fix import ProxyFix
+
+DEFAULT_RATE_LIMIT = "120/minute"
+WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
 # No inline script or style, no remote origins; blob: for models the user loads.
 CSP = (
@@ -10,14 +32,73 @@ CSP = (
     "connect-src 'self' blob: data:; worker-src 'self' blob:; object-src 'none'; base-uri 'none'; "
     "form-action 'self'; frame-ancestors 'none'"
 )
+HEADERS = {
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "no-referrer",
+    "X-Frame-Options": "DENY",
+    "Cross-Origin-Opener-Policy": "same-origin",
+    # Browsers heed it only over HTTPS, where a deployment terminates TLS (docs/deploy.md).
+    "Strict-Transport-Security": "max-age=63072000; includeSubDomains",
+    "Permissions-Policy": "camera=(), microphone=(), geolocation=(), payment=(), usb=()",
+}
+CORS_METHODS = "GET, POST, DELETE"
+CORS_HEADERS = "Content-Type, Authorization"
 
 
-def register_security_headers(app: Flask) -> None:
+def settings_from_environment() -> dict:
+    return {
+        "CORS_ORIGINS": os.environ.get("SHAPEBREEDER_CORS_ORIGINS", ""),
+        "RATE_LIMIT": os.environ.get("SHAPEBREEDER_RATE_LIMIT", DEFAULT_RATE_LIMIT),
+        "RATE_LIMIT_STORAGE": os.environ.get("SHAPEBREEDER_RATE_LIMIT_STORAGE", "memory://"),
+        "PROXY_HOPS": int(os.environ.get("SHAPEBREEDER_PROXY_HOPS", "0") or 0),
+    }
+
+
+def _origins(setting) -> frozenset[str]:
+    items = setting.split(",") if isinstance(setting, str) else list(setting or ())
+    return frozenset(item.strip().rstrip("/") for item in items if item.strip())
+
+
+def register_security(app: Flask) -> None:
+    """Headers, CORS, rate limit and proxy handling, from the app's config."""
+    hops = int(app.config["PROXY_HOPS"])
+    if hops > 0:
+        app.wsgi_app = ProxyFix(app.wsgi_app, x_for=hops, x_proto=hops, x_host=hops)  # type: ignore[method-assign]
+    _register_rate_limit(app)
+    allowed = _origins(app.config["CORS_ORIGINS"])
+    resource_policy = "cross-origin" if allowed else "same-origin"
+
     @app.after_request
     def _headers(response):
         response.headers.setdefault("Content-Security-Policy", CSP)
-        response.headers["X-Content-Type-Options"] = "nosniff"
-        response.headers["Referrer-Policy"] = "no-referrer"
-        response.headers["X-Frame-Options"] = "DENY"
-        response.headers["Cross-Origin-Opener-Policy"] = "same-origin"
+        for name, value in HEADERS.items():
+            response.headers[name] = value
+        response.headers["Cross-Origin-Resource-Policy"] = resource_policy
+        if allowed:
+            response.vary.add("Origin")
+            origin = request.headers.get("Origin", "")
+            if origin in allowed:
+                response.headers["Access-Control-Allow-Origin"] = origin
+                response.headers["Access-Control-Expose-Headers"] = "Retry-After, Location"
+                if request.method == "OPTIONS":
+                    response.headers["Access-Control-Allow-Methods"] = CORS_METHODS
+                    response.headers["Access-Control-Allow-Headers"] = CORS_HEADERS
+                    response.headers["Access-Control-Max-Age"] = "600"
         return response
+
+
+def _register_rate_limit(app: Flask) -> None:
+    rate = str(app.config["RATE_LIMIT"] or "off").strip()
+    enabled = rate.lower() not in ("off", "none", "0", "")
+    limiter = Limiter(
+        get_remote_address,
+        app=app,
+        application_limits=[rate] if enabled else [],
+        application_limits_exempt_when=lambda: request.method not in WRITE_METHODS,
+        storage_uri=app.config["RATE_LIMIT_STORAGE"],
+        headers_enabled=True,
+        # A store that is down must not take the writes down with it: count nothing, log.
+        swallow_errors=True,
+        enabled=enabled,
+    )
+    app.extensions["shapebreeder.limiter"] = limiter

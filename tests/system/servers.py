@@ -23,7 +23,8 @@ def free_port() -> int:
 class Server:
     """One `shapebreeder serve` process group; ``kill()`` is SIGKILL to all of it."""
 
-    def __init__(self, database_url: str, log_path: Path, workers: int = 2, port: int | None = None):
+    def __init__(self, database_url: str, log_path: Path, workers: int = 2, port: int | None = None,
+                 env: dict[str, str] | None = None):
         self.port = port or free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.log = open(log_path, "ab")
@@ -31,6 +32,8 @@ class Server:
             [sys.executable, "-m", "shapebreeder", "serve", "--port", str(self.port), "--database", database_url,
              "--workers", str(workers)],
             stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True,
+            # Load from one address would trip the write rate limit, which is not under test here.
+            env={**os.environ, "SHAPEBREEDER_RATE_LIMIT": "off", **(env or {})},
         )
         self.log_path = log_path
         self.wait_ready()
