@@ -314,6 +314,7 @@ class _Distances:
         self.points = int(np.prod(self.shape, dtype=np.int64))
         flat = fields.reshape(len(fields), self.points)
         self.squares = np.einsum("ij,ij->i", flat, flat)
+        self.marginals: dict[tuple[int, ...], np.ndarray] = {}
 
     def of(self, trees: Iterable[Tree]) -> np.ndarray:
         trees = list(trees)
@@ -350,14 +351,25 @@ class _Distances:
             found[indices] = self.rows(np.array(values).reshape(len(values), -1), aligned)
         groups.clear()
 
+    def marginal(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The references summed over the axes where ``shape`` is 1, shape (k, *shape)."""
+        summed = [axis for axis, (own, full) in enumerate(zip(shape, self.shape)) if own != full]
+        if not summed:
+            return self.fields
+        found = self.marginals.get(shape)
+        if found is None:
+            # From the marginal with one axis more: one cheap sum over one axis.
+            axis = summed[0]
+            wider = shape[:axis] + (self.shape[axis],) + shape[axis + 1 :]
+            found = self.marginals[shape] = self.marginal(wider).sum(axis=1 + axis, keepdims=True)
+        return found
+
     def rows(self, stacked: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
         """Distances of values ``stacked`` (n, size), each of broadcast ``shape``."""
         with np.errstate(all="ignore"):
             clamped = clamp_displacement(stacked, self.amplitude, self.max_displacement).astype(np.float64, copy=False)
         size = clamped.shape[1]
-        summed = tuple(1 + axis for axis in range(len(shape)) if shape[axis] == 1 and self.shape[axis] != 1)
-        marginal = self.fields.sum(axis=summed, keepdims=True) if summed else self.fields
-        marginal = marginal.reshape(len(self.fields), size)
+        marginal = self.marginal(shape).reshape(len(self.fields), size)
         own = np.einsum("ij,ij->i", clamped, clamped) * (self.points // size)
         scale = own[:, None] + self.squares[None, :]
         # einsum, not @: numpy's own loop, where BLAS would spin up threads on a shared machine.
