@@ -30,6 +30,7 @@ import operator
 import random
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from deap import algorithms, base, creator, gp, tools
@@ -152,15 +153,33 @@ def prototype_values(trees: list[gp.PrimitiveTree], pset: gp.PrimitiveSet, axis:
     return values
 
 
+@dataclass
+class Timing:
+    """Best wall-clock and best CPU seconds over some repeats.
+
+    CPU time leaves out the time the process waited for a core, so on a shared
+    machine it is the steadier of the two; the targets are judged on wall time.
+    """
+
+    wall: float
+    cpu: float
+    repeats: int
+
+    def __str__(self) -> str:
+        unit, scale = ("ms", 1e3) if self.wall < 1.0 else ("s", 1.0)
+        return f"{self.wall * scale:8.2f} {unit} (CPU {self.cpu * scale:.2f} {unit}), best of {self.repeats}"
+
+
 def best_of(repeats: int, run):
-    """(best seconds, result of the last run)."""
-    best = math.inf
+    """(Timing, result of the last run)."""
+    wall = cpu = math.inf
     result = None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = run()
-        best = min(best, time.perf_counter() - start)
-    return best, result
+        wall = min(wall, time.perf_counter() - start)
+        cpu = min(cpu, time.process_time() - start_cpu)
+    return Timing(wall, cpu, repeats), result
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -170,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     compared = 20 if args.quick else 100
     population = 1_000 if args.quick else 10_000
-    prototype_repeats = 1 if args.quick else 3
+    prototype_repeats = 1 if args.quick else 5
     repeats = 3 if args.quick else 20
 
     pset = primitive_set()
@@ -181,18 +200,18 @@ def main(argv: list[str] | None = None) -> int:
     deap_trees = evolve(pset, 100, 10, args.seed)[:compared]
     trees = [to_nested(tree) for tree in deap_trees]
     print(f"{len(trees)} trees ({describe(deap_trees)}), 10 x 10 x 10 x 10 points over [-10, 10]")
-    prototype_time, expected = best_of(prototype_repeats, lambda: prototype_values(deap_trees, pset, axis))
+    prototype, expected = best_of(prototype_repeats, lambda: prototype_values(deap_trees, pset, axis))
     # A fresh evaluator every run: no cache carried from one repeat to the next.
-    ours_time, ours = best_of(repeats, lambda: Evaluator(variables, np.float64).evaluate_many(trees))
-    expected = np.asarray(expected, dtype=np.float64).reshape(ours.shape)
-    difference = check(expected, ours)
-    ratio = prototype_time / ours_time
-    print(f"  (a) prototype, gp.compile + Python loop   {prototype_time * 1e3:9.2f} ms  best of {prototype_repeats}")
-    print(f"  (b) shapebreeder numeric, float64         {ours_time * 1e3:9.2f} ms  best of {repeats}")
-    print(f"      ratio {ratio:.0f}x (target >= {RATIO_TARGET:.0f}x: {'met' if ratio >= RATIO_TARGET else 'missed'}); "
-          f"same numbers: yes (largest difference {difference:.1e})")
-    float32_time, _ = best_of(repeats, lambda: Evaluator(variables, np.float32).evaluate_many(trees))
-    print(f"      float32, as the shader computes:      {float32_time * 1e3:9.2f} ms  best of {repeats}")
+    ours, values = best_of(repeats, lambda: Evaluator(variables, np.float64).evaluate_many(trees))
+    expected = np.asarray(expected, dtype=np.float64).reshape(values.shape)
+    difference = check(expected, values)
+    ratio = prototype.wall / ours.wall
+    print(f"  (a) prototype, gp.compile + Python loop  {prototype}")
+    print(f"  (b) shapebreeder numeric, float64        {ours}")
+    print(f"      ratio {ratio:.0f}x (CPU {prototype.cpu / ours.cpu:.0f}x; target >= {RATIO_TARGET:.0f}x: "
+          f"{verdict(ratio >= RATIO_TARGET, args.quick)}); same numbers: yes (largest difference {difference:.1e})")
+    float32, _ = best_of(repeats, lambda: Evaluator(variables, np.float32).evaluate_many(trees))
+    print(f"      float32, as the shader computes:     {float32}")
 
     # A whole population: every tree's squared distance to a pick, as fitness
     # needs it; a fresh evaluator every run, the pick given as a tree.
@@ -200,14 +219,16 @@ def main(argv: list[str] | None = None) -> int:
     big = [to_nested(tree) for tree in big_deap]
     print(f"{population} trees ({describe(big_deap)}): squared distance of each to one pick")
     for dtype in (np.float64, np.float32):
-        run = functools.partial(population_distances, big, variables, dtype)
-        seconds, distances = best_of(max(3, repeats // 2), run)
+        timing, distances = best_of(repeats, functools.partial(population_distances, big, variables, dtype))
         check_distances(big, distances, variables, dtype, sample=50 if args.quick else 200)
-        scaled = seconds * 10_000 / population
-        verdict = "met" if scaled < POPULATION_TIME_TARGET else "missed"
-        print(f"  {np.dtype(dtype).name}: {seconds:.3f} s  best of {max(3, repeats // 2)}"
-              f"  (target < {POPULATION_TIME_TARGET} s for 10,000: {verdict}{'' if population == 10_000 else ', scaled'})")
+        met = timing.wall < POPULATION_TIME_TARGET
+        print(f"  {np.dtype(dtype).name}: {timing}  (target < {POPULATION_TIME_TARGET} s for 10,000: "
+              f"{verdict(met, args.quick)})")
     return 0
+
+
+def verdict(met: bool, quick: bool) -> str:
+    return "not judged with --quick" if quick else ("met" if met else "missed")
 
 
 def describe(trees: list[gp.PrimitiveTree]) -> str:
