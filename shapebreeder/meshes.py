@@ -49,7 +49,7 @@ def _numbers(raw: Any, where: str, integer: bool = False) -> np.ndarray:
         array = np.array(raw)
     except (ValueError, TypeError, OverflowError):
         raise InvalidModel(f"{where}: 'array' must be a flat list of numbers") from None
-    if array.ndim != 1 or array.dtype.kind not in "iuf":
+    if array.ndim != 1 or array.dtype.kind not in "iuf" or _has_bool(raw):
         raise InvalidModel(f"{where}: 'array' must be a flat list of numbers")
     if integer:
         if array.dtype.kind == "f":
@@ -60,6 +60,11 @@ def _numbers(raw: Any, where: str, integer: bool = False) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise InvalidModel(f"{where}: positions must be finite numbers (found NaN or infinity)")
     return array
+
+
+def _has_bool(raw: list) -> bool:
+    # numpy reads [0, true] as [0, 1]; JSON true is not a coordinate.
+    return any(type(v) is bool for v in raw)
 
 
 def _attribute(attributes: dict, name: str, where: str, required: bool) -> np.ndarray | None:
@@ -80,6 +85,10 @@ def _attribute(attributes: dict, name: str, where: str, required: bool) -> np.nd
     values = _numbers(array, f"{where}.{name}")
     if values.size % 3:
         raise InvalidModel(f"{where}.{name}: array length must be a multiple of 3")
+    count = raw.get("count")
+    if count is not None and count != values.size // 3:
+        # A declared count that disagrees with the data is a lie about the size.
+        raise InvalidModel(f"{where}.{name}: count {str(count)[:20]} does not match the array ({values.size // 3} items)")
     return values.reshape(-1, 3)
 
 

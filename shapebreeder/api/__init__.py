@@ -42,10 +42,6 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
     register_error_handlers(app)
     register_security(app)
 
-    @app.route("/api/<path:_anything>", methods=["GET", "POST", "PUT", "PATCH", "DELETE"])
-    def _unknown_api(_anything):
-        raise Problem(404, "Not Found", "no such API endpoint")
-
     @app.get("/")
     def index():
         if not (STATIC_DIR / "index.html").is_file():

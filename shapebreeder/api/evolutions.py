@@ -66,7 +66,7 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
     if perturbation_id is not None:
         return validate_genome(gallery.get(database(), perturbation_id).genome)
     if genome_in is not None:
-        return validate_genome(genome_in.model_dump())
+        return validate_genome(genome_in.as_json())
     return None
 
 

@@ -53,7 +53,12 @@ def get_model(model_id: str):
           body=ModelIn, response=ModelCreated, status=201)
 def upload(body: ModelIn):
     mesh = parse_model(body.model)
-    row, token = store.add(database(), body.name, json.dumps(body.model, separators=(",", ":")), mesh.vertex_count)
+    try:
+        # Stored as strict JSON, so every client can read it back.
+        geometry = json.dumps(body.model, separators=(",", ":"), allow_nan=False)
+    except ValueError:
+        raise Problem(422, "Invalid model", "model contains NaN or Infinity (not JSON)") from None
+    row, token = store.add(database(), body.name, geometry, mesh.vertex_count)
     return ModelCreated(**summary(row), owner_token=token)
 
 

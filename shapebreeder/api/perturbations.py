@@ -79,7 +79,7 @@ def list_perturbations(query: PerturbationQuery):
 @endpoint(bp, "POST", "/perturbations", "Save a perturbation to the gallery; returns its owner token",
           body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,))
 def create(body: PerturbationIn):
-    genome = validate_genome(body.genome.model_dump())
+    genome = validate_genome(body.genome.as_json())
     thumbnail = _decode_thumbnail(body.thumbnail)
     if body.model_id is not None:
         model_store.get(database(), body.model_id)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from flask import Flask, Response, json
+from flask import Flask, Response, json, request
 from pydantic import ValidationError
 from werkzeug.exceptions import HTTPException
 
@@ -31,9 +31,15 @@ def problem_response(status: int, title: str, detail: str, **extra) -> Response:
     return Response(json.dumps(body), status=status, mimetype=PROBLEM_TYPE)
 
 
+# pydantic's wording for these names our classes; say it as JSON.
+_PLAIN_MESSAGES = {"model_type": "must be a JSON object", "dict_type": "must be a JSON object",
+                   "model_attributes_type": "must be a JSON object"}
+
+
 def _field_errors(error: ValidationError) -> list[dict]:
     return [
-        {"field": ".".join(str(part) for part in item["loc"]) or "(body)", "message": item["msg"]}
+        {"field": ".".join(str(part) for part in item["loc"]) or "(body)",
+         "message": _PLAIN_MESSAGES.get(item["type"], item["msg"])}
         for item in error.errors(include_url=False, include_input=False)
     ]
 
@@ -84,7 +90,10 @@ def register_error_handlers(app: Flask) -> None:
 
     @app.errorhandler(HTTPException)
     def _http(error: HTTPException):
-        response = problem_response(error.code or 500, error.name, error.description or error.name)
+        detail = error.description or error.name
+        if error.code == 404 and request.path.startswith("/api/"):
+            detail = "no such API endpoint"
+        response = problem_response(error.code or 500, error.name, detail)
         for name, value in error.get_headers():  # Allow on a 405, Retry-After on a 429
             if name.lower() not in ("content-type", "content-length"):
                 response.headers[name] = value

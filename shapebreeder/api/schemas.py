@@ -110,6 +110,10 @@ class GenomeIn(Strict):
             raise ValueError(f"mode {self.mode} takes {MODES[self.mode]} tree(s), got {len(self.trees)}")
         return self
 
+    def as_json(self) -> dict:
+        """For validate_genome, without model_dump's deep copy (a hostile tree is huge)."""
+        return {"mode": self.mode, "trees": list(self.trees)}
+
 
 class GenomeOut(BaseModel):
     mode: Mode
@@ -268,7 +272,8 @@ class PerturbationIn(Strict):
     genome: GenomeIn
     model_id: Token | None = None
     parent_id: DbId | None = None
-    thumbnail: str | None = Field(default=None, max_length=700_000, description="PNG as base64 or a data: URL")
+    # The decoded PNG's limit (512 KiB, 413) is the one that bites; this one bounds the work.
+    thumbnail: str | None = Field(default=None, max_length=800_000, description="PNG (at most 512 KiB) as base64 or a data: URL")
 
 
 class PerturbationOut(BaseModel):

@@ -73,9 +73,11 @@ def list_page(
     key = decode_cursor(cursor, default=None)
     if key is not None:
         try:
-            created, ident = datetime.fromisoformat(key[0]), int(key[1])
+            created, ident = datetime.fromisoformat(key[0]), key[1]
         except (TypeError, ValueError, IndexError, KeyError):
             raise BadCursor("cursor is not one this server gave out") from None
+        if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**31:
+            raise BadCursor("cursor is not one this server gave out")
         if newest_first:
             conditions.append(or_(Perturbation.created_at < created, and_(Perturbation.created_at == created, Perturbation.id < ident)))
         else:
