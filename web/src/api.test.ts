@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { ApiClient, ApiError, checkEvolution } from './api';
+import { ApiClient, ApiError, checkEvolution, checkGeneration } from './api';
 
 interface Call {
   url: string;
@@ -66,6 +66,30 @@ describe('ApiClient', () => {
     await expect(api.health()).rejects.toThrow(/not JSON/);
   });
 
+  it('steps with the picks, the count and the expected version', async () => {
+    const { api, calls } = client(() => json({ ...evolution, generation: 5 }));
+    const stepped = await api.step('abc', ['1', '7'], 5, 3);
+    expect(stepped.generation).toBe(5);
+    expect(calls[0]!.url).toBe('/api/evolutions/abc/steps');
+    expect(calls[0]!.init?.method).toBe('POST');
+    expect(JSON.parse(calls[0]!.init?.body as string)).toEqual({ picks: ['1', '7'], generations: 5, expected_version: 3 });
+  });
+
+  it('leaves the version out of a step when none is known', async () => {
+    const { api, calls } = client(() => json(evolution));
+    await api.step('abc', ['1']);
+    expect(JSON.parse(calls[0]!.init?.body as string)).toEqual({ picks: ['1'], generations: 1 });
+  });
+
+  it('reads a generation of the history and branches from one', async () => {
+    const generation = { evolution_id: 'abc', number: 2, shown: [individual], picks: ['i0'] };
+    const { api, calls } = client((call) => (call.url.endsWith('/branches') ? json({ ...evolution, id: 'new' }, 201) : json(generation)));
+    expect((await api.getGeneration('abc', 2)).picks).toEqual(['i0']);
+    expect(calls[0]!.url).toBe('/api/evolutions/abc/generations/2');
+    expect((await api.branch('abc', 2)).id).toBe('new');
+    expect(calls[1]!.init?.body).toBe('{"generation":2}');
+  });
+
   it('wants the geometry with a model', async () => {
     const { api } = client(() => json({ id: 'human', name: 'Human', vertex_count: 3, created_at: '' }));
     await expect(api.getModel('human')).rejects.toThrow(/without its geometry/);
@@ -85,5 +109,16 @@ describe('checkEvolution', () => {
     [{ ...evolution, shown: [individual, { ...individual, text: 5 }] }, 'a text for individual 2'],
   ])('names what is missing in %j', (body, what) => {
     expect(() => checkEvolution(body)).toThrow(`The server sent an evolution without ${what}`);
+  });
+});
+
+describe('checkGeneration', () => {
+  it('accepts a generation and reads its picks as strings', () => {
+    expect(checkGeneration({ number: 1, shown: [individual], picks: [3] }).picks).toEqual(['3']);
+  });
+
+  it('names what is missing', () => {
+    expect(() => checkGeneration({ shown: [] })).toThrow('The server sent a generation without a number');
+    expect(() => checkGeneration({ number: 1 })).toThrow('without the individuals shown');
   });
 });

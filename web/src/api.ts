@@ -26,9 +26,20 @@ export interface Evolution {
   params: Record<string, unknown>;
   shown: Individual[];
   /** The model it evolves on (the server also keeps it in params.model_id). */
-  model_id?: string;
-  /** Optimistic-concurrency version, for steps to come. */
+  model_id?: string | null;
+  /** Optimistic-concurrency version: a step sent with an older one gets a 409. */
   version?: number;
+  /** The evolution this one was branched from, if any. */
+  branched_from?: string | null;
+}
+
+/** One generation of an evolution's history. */
+export interface Generation {
+  evolution_id: string;
+  number: number;
+  shown: Individual[];
+  /** The ids picked at this generation to breed the next (empty for the latest). */
+  picks: string[];
 }
 
 export interface ModelSummary {
@@ -99,7 +110,23 @@ export class ApiClient {
   }
 
   async getEvolution(id: string): Promise<Evolution> {
-    return checkEvolution(await this.request('GET', `/api/evolutions/${encodeURIComponent(id)}`));
+    return checkEvolution(await this.request('GET', evolutionPath(id)));
+  }
+
+  /** Breed `generations` generations from `picks`; 409 unless at `expectedVersion` (when given). */
+  async step(id: string, picks: string[], generations = 1, expectedVersion?: number): Promise<Evolution> {
+    const body: Record<string, unknown> = { picks, generations };
+    if (expectedVersion !== undefined) body['expected_version'] = expectedVersion;
+    return checkEvolution(await this.request('POST', `${evolutionPath(id)}/steps`, body));
+  }
+
+  async getGeneration(id: string, number: number): Promise<Generation> {
+    return checkGeneration(await this.request('GET', `${evolutionPath(id)}/generations/${number}`));
+  }
+
+  /** A new evolution going on from generation `generation` of evolution `id`. */
+  async branch(id: string, generation: number): Promise<Evolution> {
+    return checkEvolution(await this.request('POST', `${evolutionPath(id)}/branches`, { generation }));
   }
 
   private async request<T>(method: string, path: string, body?: unknown): Promise<T> {
@@ -141,15 +168,35 @@ export function checkEvolution(json: unknown): Evolution {
   if (!isObject(json)) return fail('a body');
   if (typeof json.id !== 'string') fail('an id');
   if (typeof json.generation !== 'number') fail('a generation');
-  if (!Array.isArray(json.shown)) return fail('the individuals shown');
-  json.shown.forEach((individual: unknown, i: number) => {
+  checkShown(json.shown, fail);
+  return { ...json, params: isObject(json.params) ? json.params : {} } as unknown as Evolution;
+}
+
+/** The generation in `json`, or an ApiError saying what is missing. */
+export function checkGeneration(json: unknown): Generation {
+  const fail = (what: string): never => {
+    throw new ApiError(`The server sent a generation without ${what}`, 200);
+  };
+  if (!isObject(json)) return fail('a body');
+  if (typeof json.number !== 'number') fail('a number');
+  checkShown(json.shown, fail);
+  const picks = Array.isArray(json.picks) ? json.picks.map(String) : [];
+  return { ...json, picks } as unknown as Generation;
+}
+
+function checkShown(shown: unknown, fail: (what: string) => never): void {
+  if (!Array.isArray(shown)) return fail('the individuals shown');
+  shown.forEach((individual: unknown, i: number) => {
     if (!isObject(individual)) return fail(`individual ${i + 1}`);
     if (typeof individual.id !== 'string' && typeof individual.id !== 'number') fail(`an id for individual ${i + 1}`);
     for (const field of ['text', 'glsl'] as const) {
       if (typeof individual[field] !== 'string') fail(`a ${field} for individual ${i + 1}`);
     }
   });
-  return { ...json, params: isObject(json.params) ? json.params : {} } as unknown as Evolution;
+}
+
+function evolutionPath(id: string): string {
+  return `/api/evolutions/${encodeURIComponent(id)}`;
 }
 
 function parseJson(text: string): unknown {
