@@ -1,0 +1,262 @@
+import { describe, expect, it } from 'vitest';
+import { ApiError } from './api';
+import type { Evolution, Generation, Individual } from './api';
+import { Breeding, chunkSize, whyNotBreed } from './breeding';
+import type { BreedingApi } from './breeding';
+
+function individual(id: string): Individual {
+  return { id, genome: { mode: 'uniform', trees: ['x'] }, text: `f${id}`, glsl: `// ${id}` };
+}
+
+/** A server in memory: picks survive a step at the front of the nine, like the real one. */
+class FakeServer implements BreedingApi {
+  calls: string[] = [];
+  nextId = 100;
+  evolutions = new Map<string, { evolution: Evolution; history: Generation[] }>();
+  failNext: Error | null = null;
+  gate: Promise<void> | null = null;
+
+  private record(id: string) {
+    const record = this.evolutions.get(id);
+    if (record === undefined) throw new ApiError('Not Found', 404);
+    return record;
+  }
+
+  private fresh(): Individual[] {
+    return Array.from({ length: 9 }, () => individual(String(this.nextId++)));
+  }
+
+  private check(): void {
+    const error = this.failNext;
+    this.failNext = null;
+    if (error !== null) throw error;
+  }
+
+  async createEvolution(params: Record<string, unknown>): Promise<Evolution> {
+    this.calls.push('create');
+    this.check();
+    const id = `e${this.evolutions.size}`;
+    const evolution: Evolution = { id, generation: 0, version: 1, params: { population: 100, ...params }, shown: this.fresh() };
+    this.evolutions.set(id, { evolution, history: [{ evolution_id: id, number: 0, shown: evolution.shown, picks: [] }] });
+    return evolution;
+  }
+
+  async getEvolution(id: string): Promise<Evolution> {
+    this.calls.push(`get ${id}`);
+    this.check();
+    return this.record(id).evolution;
+  }
+
+  async getGeneration(id: string, number: number): Promise<Generation> {
+    this.calls.push(`generation ${id} ${number}`);
+    this.check();
+    const generation = this.record(id).history[number];
+    if (generation === undefined) throw new ApiError('Not Found', 404);
+    return generation;
+  }
+
+  async step(id: string, picks: string[], generations: number, expectedVersion?: number): Promise<Evolution> {
+    this.calls.push(`step ${id} ${picks.join(',')} ${generations} v${expectedVersion}`);
+    if (this.gate !== null) await this.gate;
+    this.check();
+    const record = this.record(id);
+    if (expectedVersion !== undefined && expectedVersion !== record.evolution.version) {
+      throw new ApiError('Conflict: the evolution is at another version', 409);
+    }
+    const current = record.history[record.evolution.generation]!;
+    current.picks = picks;
+    const survivors = current.shown.filter((i) => picks.includes(String(i.id)));
+    const shown = [...survivors, ...this.fresh()].slice(0, 9);
+    const generation = record.evolution.generation + generations;
+    for (let n = record.evolution.generation + 1; n <= generation; n++) {
+      record.history[n] = { evolution_id: id, number: n, shown, picks: n < generation ? picks : [] };
+    }
+    record.evolution = { ...record.evolution, generation, version: record.evolution.version! + 1, shown };
+    return record.evolution;
+  }
+
+  async branch(id: string, generation: number): Promise<Evolution> {
+    this.calls.push(`branch ${id} ${generation}`);
+    this.check();
+    const source = this.record(id);
+    const newId = `e${this.evolutions.size}`;
+    const history = source.history.slice(0, generation + 1).map((g) => ({ ...g, evolution_id: newId }));
+    history[generation] = { ...history[generation]!, picks: [] };
+    const evolution: Evolution = { ...source.evolution, id: newId, generation, version: 1, shown: history[generation]!.shown, branched_from: id };
+    this.evolutions.set(newId, { evolution, history });
+    return evolution;
+  }
+}
+
+async function started(): Promise<{ server: FakeServer; breeding: Breeding }> {
+  const server = new FakeServer();
+  const breeding = new Breeding(server);
+  expect(await breeding.start({})).toBe(true);
+  return { server, breeding };
+}
+
+describe('chunkSize', () => {
+  it('splits a run into about twenty requests', () => {
+    expect(chunkSize(1, 100)).toBe(1);
+    expect(chunkSize(5, 100)).toBe(1);
+    expect(chunkSize(100, 100)).toBe(5);
+    expect(chunkSize(1000, 100)).toBe(50);
+  });
+
+  it('keeps each request under the server’s work limit', () => {
+    expect(chunkSize(1000, 10_000)).toBe(20);
+    expect(chunkSize(1000, 1_000_000)).toBe(1);
+  });
+});
+
+describe('Breeding', () => {
+  it('starts an evolution and shows its nine', async () => {
+    const { breeding } = await started();
+    expect(breeding.state.viewing).toBe(0);
+    expect(breeding.state.shown).toHaveLength(9);
+    expect(breeding.state.busy).toBeNull();
+  });
+
+  it('says why it cannot breed without a pick', async () => {
+    const { server, breeding } = await started();
+    expect(whyNotBreed(breeding.state)).toMatch(/Pick at least one/);
+    expect(await breeding.next()).toBe(false);
+    expect(server.calls).toEqual(['create']);
+  });
+
+  it('toggles picks by cell and breeds from them; the picks survive', async () => {
+    const { server, breeding } = await started();
+    const ids = breeding.state.shown.map((i) => String(i.id));
+    breeding.togglePick(0);
+    breeding.togglePick(3);
+    breeding.togglePick(5);
+    breeding.togglePick(5);
+    expect(breeding.state.picks).toEqual([ids[0], ids[3]]);
+    expect(await breeding.next()).toBe(true);
+    expect(server.calls.at(-1)).toBe(`step e0 ${ids[0]},${ids[3]} 1 v1`);
+    expect(breeding.state.viewing).toBe(1);
+    expect(breeding.state.picks).toEqual([ids[0], ids[3]]);
+    expect(breeding.state.shown.slice(0, 2).map((i) => String(i.id))).toEqual([ids[0], ids[3]]);
+  });
+
+  it('sends one step for two quick Next presses', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    const [first, second] = await Promise.all([breeding.next(), breeding.next()]);
+    expect([first, second]).toEqual([true, false]);
+    expect(server.calls.filter((c) => c.startsWith('step'))).toHaveLength(1);
+  });
+
+  it('ignores picks while a request runs', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    let open!: () => void;
+    server.gate = new Promise((resolve) => (open = resolve));
+    const running = breeding.next();
+    expect(breeding.state.busy).toBe('next');
+    breeding.togglePick(4);
+    expect(breeding.state.picks).toHaveLength(1);
+    open();
+    await running;
+  });
+
+  it('steps many generations in chunks with progress, re-sending the same picks', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(2);
+    const pick = breeding.state.picks[0];
+    const progress: number[] = [];
+    breeding.store.subscribe((s) => s.progress && progress.push(s.progress.done));
+    expect(await breeding.step(100)).toBe(true);
+    const steps = server.calls.filter((c) => c.startsWith('step'));
+    expect(steps).toHaveLength(20);
+    expect(steps.every((c) => c.startsWith(`step e0 ${pick} 5 `))).toBe(true);
+    expect([...new Set(progress)]).toEqual([0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75, 80, 85, 90, 95, 100]);
+    expect(breeding.state.viewing).toBe(100);
+    expect(breeding.state.progress).toBeNull();
+  });
+
+  it('stops between chunks on Cancel and shows the nine reached', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    const unsubscribe = breeding.store.subscribe((s) => {
+      if (s.progress?.done === 3 && !s.cancelling) breeding.cancel();
+    });
+    await breeding.step(10);
+    unsubscribe();
+    expect(server.calls.filter((c) => c.startsWith('step'))).toHaveLength(3);
+    expect(breeding.state.viewing).toBe(3);
+    expect(breeding.state.notice?.text).toMatch(/Stopped after 3 of 10/);
+  });
+
+  it('keeps the screen and the picks when a step fails', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(1);
+    const before = breeding.state.shown;
+    server.failNext = new ApiError('Invalid pick: no such individual (POST /steps, 422)', 422);
+    expect(await breeding.next()).toBe(false);
+    expect(breeding.state.shown).toBe(before);
+    expect(breeding.state.picks).toHaveLength(1);
+    expect(breeding.state.busy).toBeNull();
+    expect(breeding.state.notice).toEqual({ kind: 'error', text: 'Invalid pick: no such individual (POST /steps, 422)' });
+    expect(await breeding.next()).toBe(true);
+  });
+
+  it('reloads the evolution on a 409 and says so', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    const pick = breeding.state.picks[0]!;
+    await server.step('e0', [pick], 2, undefined); // another tab moves it on
+    expect(await breeding.next()).toBe(false);
+    expect(breeding.state.viewing).toBe(2);
+    expect(breeding.state.picks).toEqual([pick]);
+    expect(breeding.state.notice?.text).toMatch(/changed elsewhere.*generation 2/);
+  });
+
+  it('goes back through the history with the picks made there, and forward again', async () => {
+    const { breeding } = await started();
+    breeding.togglePick(0);
+    const first = breeding.state.picks;
+    await breeding.next();
+    breeding.togglePick(4);
+    const latestPicks = breeding.state.picks;
+    const latestShown = breeding.state.shown;
+    expect(await breeding.back()).toBe(true);
+    expect(breeding.state.viewing).toBe(0);
+    expect(breeding.state.evolution?.generation).toBe(1);
+    expect(breeding.state.picks).toEqual(first);
+    expect(await breeding.back()).toBe(false);
+    expect(await breeding.forward()).toBe(true);
+    expect(breeding.state.viewing).toBe(1);
+    expect(breeding.state.shown.map((i) => i.id)).toEqual(latestShown.map((i) => i.id));
+    expect(breeding.state.picks).toEqual(latestPicks);
+  });
+
+  it('branches when breeding from a past generation', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    await breeding.next();
+    await breeding.next();
+    await breeding.back();
+    expect(breeding.state.viewing).toBe(1);
+    breeding.togglePick(8);
+    expect(await breeding.next()).toBe(true);
+    expect(server.calls).toContain('branch e0 1');
+    expect(breeding.state.evolution?.id).toBe('e1');
+    expect(breeding.state.viewing).toBe(2);
+    expect(breeding.state.notice?.text).toMatch(/Branched from generation 1/);
+    expect(server.evolutions.get('e0')!.evolution.generation).toBe(2);
+  });
+
+  it('opens an evolution at a past generation', async () => {
+    const { server, breeding } = await started();
+    breeding.togglePick(0);
+    await breeding.step(3);
+    const other = new Breeding(server);
+    expect(await other.open('e0', 1)).toBe(true);
+    expect(other.state.viewing).toBe(1);
+    expect(other.state.evolution?.generation).toBe(3);
+    expect(await other.open('nope')).toBe(false);
+    expect(other.state.notice?.kind).toBe('error');
+    expect(other.state.viewing).toBe(1);
+  });
+});
