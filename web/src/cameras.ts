@@ -28,6 +28,10 @@ export function framingDistance(radius: number, fov: number): number {
   return radius / Math.sin(MathUtils.degToRad(fov) / 2);
 }
 
+/** How far one key press turns or zooms the view. */
+export const KEY_ORBIT_RADIANS = MathUtils.degToRad(10);
+export const KEY_ZOOM_FACTOR = 1.15;
+
 export class CameraRig {
   readonly master = new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000);
   readonly cameras: PerspectiveCamera[];
@@ -43,8 +47,34 @@ export class CameraRig {
     this.controls.enableDamping = false;
     this.controls.minDistance = distance * 0.25;
     this.controls.maxDistance = distance * 4;
-    this.controls.listenToKeyEvents(window);
+    // Keys come through the page's shortcut table (ui/shortcuts.ts), not OrbitControls'.
     this.controls.update();
+    this.controls.saveState();
+  }
+
+  /** Turn the view around the target: positive `left` turns the model to the right. */
+  orbit(left: number, up: number): void {
+    if (left !== 0) this.controls.rotateLeft(left);
+    if (up !== 0) this.controls.rotateUp(up);
+  }
+
+  /** Zoom in by `factor` (> 1), or out (< 1). */
+  zoom(factor: number): void {
+    if (factor > 1) this.controls.dollyIn(factor);
+    else if (factor < 1) this.controls.dollyOut(1 / factor);
+  }
+
+  /** Back to the first view. */
+  reset(): void {
+    this.controls.reset();
+  }
+
+  /**
+   * OrbitControls pan by the canvas's height; a cell is `canvasHeight / cellHeight`
+   * times smaller, so scale the pan to keep the model under the pointer.
+   */
+  fitPanToCell(canvasHeight: number, cellHeight: number): void {
+    this.controls.panSpeed = cellHeight > 0 ? canvasHeight / cellHeight : 1;
   }
 
   /** Listen for any change of the shared view. */

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { layoutCells, toGlRect } from './layout';
+import { cellAt, layoutCells, soloCells, toGlRect } from './layout';
 
 describe('layoutCells', () => {
   it('gives nine cells row by row from the top-left', () => {
@@ -49,5 +49,35 @@ describe('toGlRect', () => {
   it('flips y to a bottom-left origin', () => {
     expect(toGlRect({ x: 10, y: 0, w: 100, h: 50 }, 300)).toEqual({ x: 10, y: 250, w: 100, h: 50 });
     expect(toGlRect({ x: 0, y: 250, w: 100, h: 50 }, 300)).toEqual({ x: 0, y: 0, w: 100, h: 50 });
+  });
+});
+
+describe('soloCells', () => {
+  it('gives one cell the whole canvas and hides the rest', () => {
+    const cells = soloCells(600, 400, 4);
+    expect(cells).toHaveLength(9);
+    expect(cells[4]).toEqual({ x: 0, y: 0, w: 600, h: 400 });
+    expect(cells.filter((c) => c.w === 0 && c.h === 0)).toHaveLength(8);
+  });
+});
+
+describe('cellAt', () => {
+  const cells = layoutCells(302, 302, 4);
+
+  it('finds the cell under a point, row by row', () => {
+    expect(cellAt(cells, 0, 0)).toBe(0);
+    expect(cellAt(cells, 301, 0)).toBe(2);
+    expect(cellAt(cells, 150, 150)).toBe(4);
+    expect(cellAt(cells, 301, 301)).toBe(8);
+  });
+
+  it('finds none in a gap or outside', () => {
+    expect(cellAt(cells, 99, 10)).toBeNull();
+    expect(cellAt(cells, -1, 10)).toBeNull();
+    expect(cellAt(cells, 10, 302)).toBeNull();
+  });
+
+  it('never finds a hidden cell', () => {
+    expect(cellAt(soloCells(100, 100, 2), 0, 0)).toBe(2);
   });
 });

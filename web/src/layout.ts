@@ -49,3 +49,17 @@ function edges(length: number, count: number, gap: number): Array<[number, numbe
 export function toGlRect(cell: Rect, canvasHeight: number): Rect {
   return { x: cell.x, y: canvasHeight - cell.y - cell.h, w: cell.w, h: cell.h };
 }
+
+/** An empty rectangle: a cell that is not drawn (the others, while one is shown alone). */
+export const HIDDEN: Rect = Object.freeze({ x: 0, y: 0, w: 0, h: 0 });
+
+/** Cell `solo` filling the whole canvas, the others hidden. */
+export function soloCells(width: number, height: number, solo: number, count = CELL_COUNT): Rect[] {
+  return Array.from({ length: count }, (_, i) => (i === solo ? { x: 0, y: 0, w: width, h: height } : { ...HIDDEN }));
+}
+
+/** The index of the cell under point (x, y) in canvas CSS pixels, or null (a gap, outside). */
+export function cellAt(cells: Rect[], x: number, y: number): number | null {
+  const index = cells.findIndex((c) => c.w > 0 && x >= c.x && x < c.x + c.w && y >= c.y && y < c.y + c.h);
+  return index < 0 ? null : index;
+}
