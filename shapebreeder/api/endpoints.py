@@ -26,10 +26,11 @@ PROBLEM_TYPE = "application/problem+json"
 
 
 class IdConverter(IntegerConverter):
-    """``<id:name>``: a database integer (0..2**31-1); anything else matches no route (404)."""
+    """``<id:name>``: a database integer, 0..2**31-1 (larger ones are 404 in ``endpoint``).
 
-    def __init__(self, map, **kwargs):
-        super().__init__(map, min=0, max=MAX_DB_ID)
+    Not IntegerConverter(max=...): a value it refuses makes Werkzeug answer DELETE with
+    405 (the GET rule on the same path still counts as a match).
+    """
 
 
 class TokenConverter(BaseConverter):
@@ -92,6 +93,9 @@ def endpoint(
     def decorate(view: Callable) -> Callable:
         @functools.wraps(view)
         def wrapper(**path):
+            for name, value in path.items():
+                if isinstance(value, int) and value > MAX_DB_ID:
+                    raise Problem(404, "Not Found", f"{name} {value} is out of range, so nothing has it")
             kwargs: dict[str, Any] = dict(path)
             if body is not None:
                 kwargs["body"] = body.model_validate(read_json_body())
