@@ -72,7 +72,7 @@ def _whole(value: Any) -> Any:
 
 Whole = Annotated[int, BeforeValidator(_whole)]
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-DbId = Annotated[int, Field(ge=1, le=MAX_DB_ID)]
+DbId = Annotated[Whole, Field(ge=1, le=MAX_DB_ID)]  # a JSON true is not perturbation 1
 Token = Annotated[str, Field(pattern=TOKEN_PATTERN)]
 QueryText = Annotated[str, AfterValidator(_printable)]
 

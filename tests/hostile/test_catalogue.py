@@ -187,6 +187,9 @@ CASES = [
          json={"seed_perturbation_id": 999_999}),
     Case("start: seed perturbation id 10^30", "POST", "/api/evolutions", 422, "seed_perturbation_id",
          json={"seed_perturbation_id": 10**30}),
+    Case("start: seed perturbation id true", "POST", "/api/evolutions", 422, "seed_perturbation_id",
+         json={"seed_perturbation_id": True}),
+    Case("save: parent id true", "POST", P, 422, "parent_id", json=save(parent_id=True)),
     Case("start: seed genome unknown name", "POST", "/api/evolutions", 422, "unknown function",
          json={"seed_genome": {"mode": "uniform", "trees": [["tan", "x"]]}}),
     # stepping

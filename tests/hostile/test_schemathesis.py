@@ -47,6 +47,10 @@ APP = _make_app()
 schema = schemathesis.openapi.from_wsgi("/api/openapi.json", APP)
 schema.config.generation.update(modes=[GenerationMode.POSITIVE, GenerationMode.NEGATIVE],
                                 max_examples=EXAMPLES_PER_OPERATION, deterministic=True)
+# Inputs learnt from responses (random ids, 422 messages) would make runs differ.
+for phase in (schema.config.phases.examples, schema.config.phases.fuzzing):
+    phase.extra_data_sources.responses = False
+schema.config.phases.fuzzing.error_feedback.is_enabled = False
 
 
 @schema.parametrize()
