@@ -122,3 +122,44 @@ describe('checkGeneration', () => {
     expect(() => checkGeneration({ number: 1 })).toThrow('without the individuals shown');
   });
 });
+
+describe('ApiClient: gallery and models', () => {
+  const saved = { id: 7, name: 'n', note: '', genome: individual.genome, text: 'x', model_id: 'human', parent_id: null,
+    thumbnail_url: '/api/perturbations/7/thumbnail.png', created_at: '' };
+
+  it('lists the gallery with only the query fields that are set', async () => {
+    const { api, calls } = client(() => json({ items: [saved], total: 1, next: null }));
+    await api.listPerturbations({ q: 'sin(y)', sort: 'oldest', cursor: null });
+    expect(calls[0]!.url).toBe('/api/perturbations?q=sin%28y%29&sort=oldest');
+    await api.listPerturbations({ q: '' });
+    expect(calls[1]!.url).toBe('/api/perturbations');
+  });
+
+  it('deletes with the owner token as a bearer and takes an empty 204', async () => {
+    const { api, calls } = client(() => new Response(null, { status: 204 }));
+    await api.deletePerturbation(7, 'tok');
+    expect(calls[0]!.init?.method).toBe('DELETE');
+    expect((calls[0]!.init?.headers as Record<string, string>)['Authorization']).toBe('Bearer tok');
+  });
+
+  it('says why a delete was refused', async () => {
+    const { api } = client(() => json({ title: 'Forbidden', detail: 'only the owner token', status: 403 }, 403));
+    await expect(api.deletePerturbation(7, 'wrong')).rejects.toMatchObject({ status: 403 });
+  });
+
+  it('seeds an evolution and starts one seeded', async () => {
+    const { api, calls } = client(() => json(evolution, 201));
+    await api.seed('abc', { perturbation_id: 7 });
+    expect(calls[0]!.url).toBe('/api/evolutions/abc/seeds');
+    expect(calls[0]!.init?.body).toBe('{"perturbation_id":7}');
+    await api.createEvolution({ mode: 'uniform' }, { seed_genome: individual.genome as never });
+    expect(JSON.parse(calls[1]!.init?.body as string)).toEqual({ params: { mode: 'uniform' }, seed_genome: individual.genome });
+  });
+
+  it('bakes to a blob', async () => {
+    const { api, calls } = client(() => new Response(new Uint8Array([1, 2, 3]), { status: 200 }));
+    const blob = await api.bakePerturbation(7, { model: 'bunny', t: 1.5, amplitude: 1, format: 'obj' });
+    expect(blob.size).toBe(3);
+    expect(calls[0]!.url).toBe('/api/perturbations/7/bake?model=bunny&t=1.5&amplitude=1&format=obj');
+  });
+});

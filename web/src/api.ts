@@ -46,6 +46,8 @@ export interface ModelSummary {
   id: string;
   name: string;
   vertex_count: number;
+  /** True for the models the server ships (human, bunny, Suzanne). */
+  sample?: boolean;
   created_at: string;
 }
 
@@ -58,6 +60,77 @@ export interface Page<T> {
   items: T[];
   total: number;
   next: string | null;
+}
+
+export interface ModelCreated extends ModelSummary {
+  /** Deletes the model (Authorization: Bearer); only its sharer has it. */
+  owner_token: string;
+}
+
+/** A perturbation saved to the public gallery. */
+export interface Perturbation {
+  id: number;
+  name: string;
+  note: string;
+  genome: Genome;
+  text: string;
+  model_id: string | null;
+  /** The perturbation it was seeded from, if any. */
+  parent_id: number | null;
+  thumbnail_url: string | null;
+  created_at: string;
+}
+
+export interface PerturbationCreated extends Perturbation {
+  /** Deletes it (Authorization: Bearer); only its saver has it. */
+  owner_token: string;
+}
+
+export interface NewPerturbation {
+  name: string;
+  note?: string;
+  genome: Genome;
+  model_id?: string | null;
+  parent_id?: number | null;
+  /** A PNG as a data: URL. */
+  thumbnail?: string;
+}
+
+export interface GalleryQuery {
+  q?: string;
+  sort?: 'newest' | 'oldest';
+  limit?: number;
+  cursor?: string | null;
+}
+
+export interface PerturbationPage extends Page<Perturbation> {
+  /** False when the server stopped counting (there are more than total). */
+  total_is_exact?: boolean;
+}
+
+export type ShaderTarget = 'three' | 'glsl' | 'godot';
+
+export interface ShaderCode {
+  target: ShaderTarget;
+  filename: string;
+  code: string;
+}
+
+/** An expression parsed by the server: its genome, canonical text and GLSL. */
+export interface Expression {
+  genome: Genome;
+  text: string;
+  glsl: string;
+}
+
+/** What goes into an evolution's population: a saved perturbation or a bare genome. */
+export type Seed = { perturbation_id: number } | { genome: Genome };
+
+export interface BakeOptions {
+  model?: string | null;
+  t?: number;
+  amplitude?: number;
+  format?: 'glb' | 'obj' | 'json';
 }
 
 /** An RFC 9457 problem, as the server sends for every error. */
@@ -93,8 +166,8 @@ export class ApiClient {
     return this.request('GET', '/api/health');
   }
 
-  listModels(): Promise<Page<ModelSummary>> {
-    return this.request('GET', '/api/models');
+  listModels(cursor: string | null = null): Promise<Page<ModelSummary>> {
+    return this.request('GET', `/api/models${query({ cursor })}`);
   }
 
   async getModel(id: string): Promise<Model> {
@@ -105,8 +178,12 @@ export class ApiClient {
     return model;
   }
 
-  async createEvolution(params: Record<string, unknown> = {}): Promise<Evolution> {
-    return checkEvolution(await this.request('POST', '/api/evolutions', { params }));
+  /** A new evolution; `seed` starts it with a saved perturbation or a genome on show. */
+  async createEvolution(
+    params: Record<string, unknown> = {},
+    seed?: { seed_perturbation_id: number } | { seed_genome: Genome },
+  ): Promise<Evolution> {
+    return checkEvolution(await this.request('POST', '/api/evolutions', { params, ...seed }));
   }
 
   async getEvolution(id: string): Promise<Evolution> {
@@ -129,10 +206,69 @@ export class ApiClient {
     return checkEvolution(await this.request('POST', `${evolutionPath(id)}/branches`, { generation }));
   }
 
+  /** Put a saved perturbation or a genome into evolution `id`'s population, on show at once. */
+  async seed(id: string, seed: Seed): Promise<Evolution> {
+    return checkEvolution(await this.request('POST', `${evolutionPath(id)}/seeds`, seed));
+  }
+
+  // --- the gallery ---------------------------------------------------------------
+
+  listPerturbations(options: GalleryQuery = {}): Promise<PerturbationPage> {
+    return this.request('GET', `/api/perturbations${query({ ...options, q: options.q || null })}`);
+  }
+
+  getPerturbation(id: number): Promise<Perturbation> {
+    return this.request('GET', perturbationPath(id));
+  }
+
+  savePerturbation(perturbation: NewPerturbation): Promise<PerturbationCreated> {
+    return this.request('POST', '/api/perturbations', perturbation);
+  }
+
+  async deletePerturbation(id: number, ownerToken: string): Promise<void> {
+    await this.send('DELETE', perturbationPath(id), undefined, ownerToken);
+  }
+
+  perturbationShader(id: number, target: ShaderTarget): Promise<ShaderCode> {
+    return this.request('GET', `${perturbationPath(id)}/shader${query({ target })}`);
+  }
+
+  /** The perturbation baked onto a model at time t, as a file (GLB by default). */
+  async bakePerturbation(id: number, options: BakeOptions = {}): Promise<Blob> {
+    const response = await this.send('GET', `${perturbationPath(id)}/bake${query({ ...options })}`);
+    return response.blob();
+  }
+
+  parseExpression(text: string, mode: Genome['mode']): Promise<Expression> {
+    return this.request('POST', '/api/expressions/parse', { text, mode });
+  }
+
+  // --- models --------------------------------------------------------------------
+
+  shareModel(name: string, model: unknown): Promise<ModelCreated> {
+    return this.request('POST', '/api/models', { name, model });
+  }
+
+  async deleteModel(id: string, ownerToken: string): Promise<void> {
+    await this.send('DELETE', `/api/models/${encodeURIComponent(id)}`, undefined, ownerToken);
+  }
+
   private async request<T>(method: string, path: string, body?: unknown): Promise<T> {
-    const init: RequestInit = { method, headers: { Accept: 'application/json' } };
+    const response = await this.send(method, path, body);
+    const json = parseJson(await response.text());
+    if (json === undefined) {
+      throw new ApiError(`The server answered ${method} ${path} with something that is not JSON`, response.status);
+    }
+    return json as T;
+  }
+
+  /** The response to a request, or the ApiError for a failure (no response or not 2xx). */
+  private async send(method: string, path: string, body?: unknown, bearer?: string): Promise<Response> {
+    const headers: Record<string, string> = { Accept: 'application/json' };
+    if (bearer !== undefined) headers['Authorization'] = `Bearer ${bearer}`;
+    const init: RequestInit = { method, headers };
     if (body !== undefined) {
-      init.headers = { ...init.headers, 'Content-Type': 'application/json' };
+      headers['Content-Type'] = 'application/json';
       init.body = JSON.stringify(body);
     }
     let response: Response;
@@ -141,13 +277,8 @@ export class ApiClient {
     } catch (error) {
       throw new ApiError(`Could not reach the server (${method} ${path}): ${messageOf(error)}`, 0);
     }
-    const text = await response.text();
-    const json = parseJson(text);
-    if (!response.ok) throw errorFor(method, path, response, json);
-    if (json === undefined) {
-      throw new ApiError(`The server answered ${method} ${path} with something that is not JSON`, response.status);
-    }
-    return json as T;
+    if (!response.ok) throw errorFor(method, path, response, parseJson(await response.text()));
+    return response;
   }
 }
 
@@ -197,6 +328,20 @@ function checkShown(shown: unknown, fail: (what: string) => never): void {
 
 function evolutionPath(id: string): string {
   return `/api/evolutions/${encodeURIComponent(id)}`;
+}
+
+function perturbationPath(id: number): string {
+  return `/api/perturbations/${encodeURIComponent(String(id))}`;
+}
+
+/** `?a=1&b=2` of the values that are set (none: ''). */
+export function query(values: Record<string, string | number | null | undefined>): string {
+  const params = new URLSearchParams();
+  for (const [name, value] of Object.entries(values)) {
+    if (value !== null && value !== undefined) params.set(name, String(value));
+  }
+  const text = params.toString();
+  return text === '' ? '' : `?${text}`;
 }
 
 function parseJson(text: string): unknown {
