@@ -260,3 +260,27 @@ describe('Breeding', () => {
     expect(other.state.viewing).toBe(1);
   });
 });
+
+describe('Breeding.adopt', () => {
+  it('shows what a seed made of the evolution, keeping the picks still on show', async () => {
+    const { breeding } = await started();
+    const before = breeding.state.evolution!;
+    const ids = breeding.state.shown.map((i) => String(i.id));
+    breeding.togglePick(1);
+    breeding.togglePick(8);
+    const seeded = { ...before, version: 2, shown: [individual('seed'), ...before.shown.slice(0, 8)] };
+    expect(await breeding.adopt(async () => seeded)).toBe(true);
+    expect(breeding.state.shown[0]!.id).toBe('seed');
+    expect(breeding.state.picks).toEqual([ids[1]]);
+    expect(breeding.state.evolution?.version).toBe(2);
+  });
+
+  it('leaves everything as it was when the change fails', async () => {
+    const { breeding } = await started();
+    const shown = breeding.state.shown;
+    expect(await breeding.adopt(async () => Promise.reject(new ApiError('Invalid seed: a normal genome cannot join', 422)))).toBe(false);
+    expect(breeding.state.shown).toBe(shown);
+    expect(breeding.state.notice?.text).toMatch(/cannot join/);
+    expect(breeding.state.busy).toBeNull();
+  });
+});

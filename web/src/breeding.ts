@@ -22,7 +22,7 @@ export const STEP_CHUNKS = 20;
  */
 export const MAX_WORK_PER_REQUEST = 200_000;
 
-export type BusyKind = 'start' | 'load' | 'next' | 'step' | 'back' | 'forward';
+export type BusyKind = 'start' | 'load' | 'next' | 'step' | 'back' | 'forward' | 'seed';
 
 export interface Notice {
   kind: 'info' | 'error';
@@ -227,6 +227,22 @@ export class Breeding {
       const latest = await this.api.getEvolution(evolution.id);
       await this.prepare(latest);
       this.showLatest(latest, this.memory.get(latest.id, latest.generation) ?? []);
+    });
+  }
+
+  /**
+   * Show the evolution that `change` makes elsewhere (a seed put in, a new seeded
+   * evolution), at its latest generation; picks still on show stay picked. True
+   * when it is on show; a failure becomes an error notice and leaves all as it was.
+   */
+  adopt(change: () => Promise<Evolution>): Promise<boolean> {
+    return this.run('seed', async () => {
+      const previous = this.state;
+      const evolution = await change();
+      await this.prepare(evolution);
+      const same = previous.evolution?.id === evolution.id;
+      const kept = same ? previous.picks.filter((id) => evolution.shown.some((i) => String(i.id) === id)) : [];
+      this.showLatest(evolution, kept);
     });
   }
 
