@@ -1,5 +1,6 @@
 // The grid: one WebGLRenderer on one canvas, nine scissored viewports (after three's
-// webgl_multiple_elements example), nine meshes sharing one BufferGeometry.
+// webgl_multiple_elements example), nine meshes sharing one BufferGeometry. One cell
+// can fill the canvas alone ("solo"); the others then are not drawn.
 import {
   Color,
   DirectionalLight,
@@ -12,10 +13,11 @@ import {
 import type { BufferGeometry, Material, WebGLProgram } from 'three';
 import type { Individual } from './api';
 import { CameraRig } from './cameras';
-import { CELL_COUNT, layoutCells, toGlRect } from './layout';
+import { CELL_COUNT, cellAt, layoutCells, soloCells, toGlRect } from './layout';
 import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
 import { CellOverlays } from './ui/cellOverlays';
+import { VisibilityCheck } from './visibility';
 
 export const BACKGROUND = new Color(0x3b3f45);
 const GAP_COLOUR = new Color(0x1e2023);
@@ -33,17 +35,20 @@ export class Grid {
   readonly renderer: WebGLRenderer;
   readonly uniforms = createDisplacementUniforms();
   readonly rig: CameraRig;
+  readonly overlays: CellOverlays;
   private readonly scene = new Scene();
   private readonly keyLight = new DirectionalLight(0xfff8ee, 2.0);
   private readonly meshes: Mesh[] = [];
-  private readonly overlays: CellOverlays;
+  private readonly visibility: VisibilityCheck;
   private individuals: Individual[] = [];
   /** Compile outcome per program key: null when it compiled, else the message. */
   private readonly programErrors = new Map<string, string | null>();
   private compilingKey: string | null = null;
   private rects: Rect[] = [];
+  private solo: number | null = null;
   private width = 0;
   private height = 0;
+  private layoutChanged = true;
 
   constructor(canvas: HTMLCanvasElement, overlayRoot: HTMLElement) {
     this.canvas = canvas;
@@ -57,6 +62,7 @@ export class Grid {
     };
     this.rig = new CameraRig(canvas, CELL_COUNT);
     this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
+    this.visibility = new VisibilityCheck(this.renderer.getContext() as WebGL2RenderingContext, CELL_COUNT);
     this.scene.add(new HemisphereLight(0xdde4ee, 0x1c1a18, 0.9));
     this.scene.add(this.keyLight);
     this.resizeIfNeeded();
@@ -91,11 +97,32 @@ export class Grid {
       this.overlays.showCaption(i, individual?.text ?? null);
     });
     this.compileCells();
+    // Programs still used by a survivor stay; three releases the rest with their material.
     for (const material of old) if (!Array.isArray(material)) material.dispose();
+    this.forgetOldPrograms();
+    this.visibility.reset();
+    for (let i = 0; i < CELL_COUNT; i++) this.overlays.showNote(i, null);
   }
 
-  /** Draw all nine cells now. */
-  render(): void {
+  /** Show cell `index` alone, filling the canvas; null shows all nine. */
+  setSolo(index: number | null): void {
+    if (index === this.solo) return;
+    this.solo = index;
+    this.layoutChanged = true;
+    this.resizeIfNeeded();
+  }
+
+  get soloCell(): number | null {
+    return this.solo;
+  }
+
+  /** The cell under a point in canvas CSS pixels, or null. */
+  cellAt(x: number, y: number): number | null {
+    return cellAt(this.rects, x, y);
+  }
+
+  /** Draw every visible cell now. */
+  render(now = performance.now()): void {
     this.resizeIfNeeded();
     const renderer = this.renderer;
     renderer.setScissorTest(false);
@@ -105,16 +132,39 @@ export class Grid {
     renderer.setClearColor(BACKGROUND);
     this.rig.master.updateMatrixWorld();
     this.keyLight.position.copy(this.rig.master.localToWorld(KEY_LIGHT_OFFSET.clone().multiplyScalar(20)));
+    const check = this.visibility.begin(now);
     this.rects.forEach((rect, i) => {
+      if (rect.w === 0 || rect.h === 0) return;
       const gl = toGlRect(rect, this.height);
       renderer.setViewport(gl.x, gl.y, gl.w, gl.h);
       renderer.setScissor(gl.x, gl.y, gl.w, gl.h);
-      this.meshes.forEach((mesh, j) => (mesh.visible = j === i && this.drawable(j)));
+      const drawable = this.drawable(i);
+      this.meshes.forEach((mesh, j) => (mesh.visible = j === i && drawable));
+      if (check && drawable) this.visibility.beginCell(i);
       renderer.render(this.scene, this.rig.cameraFor(i, rect.w / Math.max(1, rect.h)));
+      if (check && drawable) this.visibility.endCell();
     });
+    this.visibility.end();
   }
 
-  /** Each cell's rectangle in CSS pixels from the canvas's top-left. */
+  /**
+   * Read the cells' visibility once the GPU has answered (never waiting for it) and
+   * say in a cell when nothing of its shape was drawn. True when a frame is wanted
+   * to check again (the view changed since the last check).
+   */
+  poll(now = performance.now()): boolean {
+    const result = this.visibility.poll(now);
+    if (result !== null) {
+      const t = this.uniforms.sbTime.value.toFixed(1);
+      result.forEach((visible, i) => {
+        if (visible === null) return;
+        this.overlays.showNote(i, visible ? null : `Nothing to see at t = ${t} s: this shape has collapsed or left the view.`);
+      });
+    }
+    return this.visibility.wantsFrame(now);
+  }
+
+  /** Each cell's rectangle in CSS pixels from the canvas's top-left (0 × 0 when hidden). */
   cells(): Rect[] {
     return this.rects.map((rect) => ({ ...rect }));
   }
@@ -158,6 +208,12 @@ export class Grid {
     });
   }
 
+  /** Keep compile outcomes only for the programs on show, so the map stays small. */
+  private forgetOldPrograms(): void {
+    const current = new Set(this.individuals.map((individual) => programKey(individual.glsl)));
+    for (const key of this.programErrors.keys()) if (!current.has(key)) this.programErrors.delete(key);
+  }
+
   /**
    * Whether `material`'s program linked. three checks (and calls onShaderError) on a
    * program's first use, which compile() does not reach; getUniforms() is that use.
@@ -179,12 +235,15 @@ export class Grid {
   private resizeIfNeeded(): void {
     const width = this.canvas.clientWidth;
     const height = this.canvas.clientHeight;
-    if (width === this.width && height === this.height) return;
+    if (width === this.width && height === this.height && !this.layoutChanged) return;
+    if (width !== this.width || height !== this.height) this.renderer.setSize(width, height, false);
     this.width = width;
     this.height = height;
-    this.renderer.setSize(width, height, false);
-    this.rects = layoutCells(width, height, GAP);
+    this.layoutChanged = false;
+    this.rects = this.solo === null ? layoutCells(width, height, GAP) : soloCells(width, height, this.solo);
     this.overlays.place(this.rects);
+    const cellHeight = this.rects.find((rect) => rect.h > 0)?.h ?? height;
+    this.rig.fitPanToCell(height, cellHeight);
   }
 }
 

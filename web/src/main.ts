@@ -1,20 +1,39 @@
-// The page: load the model and an evolution, show its nine, animate them.
+// The page: the breeding loop (breeding.ts) drawn in the grid (grid.ts), with the
+// panel, dialogs, mouse and keys wired to it. Renders on demand: a frame is drawn
+// only when the clock runs or something changed.
 import './style.css';
 import { ApiClient } from './api';
 import type { Evolution } from './api';
+import { Breeding } from './breeding';
+import type { BreedingState, PickMemory } from './breeding';
+import { KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR } from './cameras';
+import { AnimationClock, SPEED_MAX, SPEED_MIN } from './clock';
 import { Grid } from './grid';
 import type { GridInfo } from './grid';
 import type { Rect } from './layout';
 import { geometryFromJson } from './models';
-import { evolutionHash, evolutionIdFromHash } from './route';
+import { evolutionHash, parseEvolutionHash } from './route';
+import { StepTimer } from './timing';
+import type { StepTiming } from './timing';
+import { HelpDialog } from './ui/help';
+import { Panel } from './ui/panel';
+import { bindCanvasPointer } from './ui/pointer';
+import { keyBelongsToControl, matchShortcut } from './ui/shortcuts';
+import type { Command } from './ui/shortcuts';
+import { StartDialog } from './ui/startDialog';
 import { StatusBanner } from './ui/status';
 
 const DEFAULT_MODEL = 'human';
+const AMPLITUDE_MAX = 3;
+const INFO_NOTICE_MS = 6000;
+// The panel's time slider and readouts follow the clock this often, not every frame.
+const PANEL_REFRESH_MS = 100;
 
-/** What browser tests drive; see tests/browser/test_grid.py. */
+/** What browser tests and bench/render.py drive; see tests/browser/. */
 export interface TestHooks {
+  /** True once a first nine is on show. */
   ready: boolean;
-  /** Fix the time uniform and stop the clock, so a frame is reproducible. */
+  /** Fix the time uniform and pause the clock, so a frame is reproducible. */
   setTime(t: number): void;
   renderOnce(): void;
   info(): GridInfo;
@@ -22,6 +41,21 @@ export interface TestHooks {
   /** The clear colour of a cell, as [r, g, b] bytes. */
   background: [number, number, number];
   evolutionId: string | null;
+  /** What the page shows, in plain data. */
+  state(): {
+    evolutionId: string | null;
+    generation: number;
+    latest: number | null;
+    busy: string | null;
+    picks: string[];
+    shown: Array<{ id: string; text: string }>;
+    solo: number | null;
+    playing: boolean;
+  };
+  /** Frames drawn since the page loaded. */
+  frames: number;
+  /** Timings of the latest new nines: request, compile, first frame (ms). */
+  timings: StepTiming[];
 }
 
 declare global {
@@ -31,7 +65,7 @@ declare global {
 }
 
 const api = new ApiClient();
-const status = new StatusBanner(byId('status'));
+const status = new StatusBanner(byId('status'), () => breeding.dismissNotice());
 let grid: Grid;
 try {
   grid = new Grid(byId('view') as HTMLCanvasElement, byId('cells'));
@@ -40,65 +74,282 @@ try {
   throw error;
 }
 
-const clock = { running: true, start: performance.now() };
-let dirty = true;
+const timer = new StepTimer();
 let loadedModelId: string | null = null;
+const breeding = new Breeding(api, { prepare: showModel, memory: sessionPicks(), timer });
+const clock = new AnimationClock(performance.now());
+let amplitude = 1;
+let dirty = true;
+let timingFramePending = false;
+let panelRefreshed = 0;
 
 const hooks: TestHooks = {
   ready: false,
   setTime(t) {
-    clock.running = false;
-    grid.uniforms.sbTime.value = t;
+    clock.pause(performance.now());
+    clock.setTime(t, performance.now());
+    grid.uniforms.sbTime.value = clock.time(performance.now());
+    refreshAnimationPanel();
     dirty = true;
   },
-  renderOnce() {
-    grid.render();
-    dirty = false;
-  },
+  renderOnce: () => renderNow(performance.now()),
   info: () => grid.info(),
   cells: () => grid.cells(),
   background: grid.background(),
   evolutionId: null,
+  state() {
+    const state = breeding.state;
+    return {
+      evolutionId: state.evolution?.id ?? null,
+      generation: state.viewing,
+      latest: state.evolution?.generation ?? null,
+      busy: state.busy,
+      picks: [...state.picks],
+      shown: state.shown.map((individual) => ({ id: String(individual.id), text: individual.text })),
+      solo: grid.soloCell,
+      playing: clock.playing,
+    };
+  },
+  frames: 0,
+  timings: timer.history,
 };
 window.__shapebreeder = hooks;
 
+const panel = new Panel({
+  next: () => void breeding.next(),
+  step: (count) => void breeding.step(count),
+  cancel: () => breeding.cancel(),
+  back: () => void breeding.back(),
+  forward: () => void breeding.forward(),
+  start: () => openStartDialog(),
+  playPause: () => run('playPause'),
+  setSpeed: (speed) => setSpeed(speed),
+  setTime: (time) => {
+    clock.setTime(time, performance.now());
+    dirty = true;
+    refreshAnimationPanel();
+  },
+  setAmplitude: (value) => setAmplitude(value),
+  resetView: () => grid.rig.reset(),
+  help: () => help.toggle(),
+});
+const startDialog = new StartDialog(async (params) => {
+  if (await breeding.start(params)) return null;
+  const problem = breeding.state.notice?.text ?? 'The evolution could not be started.';
+  breeding.dismissNotice();
+  return problem;
+});
+startDialog.bindEscape();
+const help = new HelpDialog();
+const gridButton = byId('grid-button');
+gridButton.addEventListener('click', () => setSolo(null));
+
+breeding.store.subscribe(onBreedingChange);
+panel.showBreeding(breeding.state);
+refreshAnimationPanel();
+
 grid.rig.onChange(() => (dirty = true));
-window.addEventListener('resize', () => (dirty = true));
+new ResizeObserver(() => (dirty = true)).observe(grid.canvas);
+bindCanvasPointer(grid.canvas, {
+  cellAt: (x, y) => grid.cellAt(x, y),
+  click: (cell) => breeding.togglePick(cell),
+  doubleClick: (cell) => setSolo(grid.soloCell === cell ? null : cell),
+  hover: (cell) => grid.overlays.setHover(cell),
+});
+window.addEventListener('keydown', onKey);
 window.addEventListener('hashchange', () => {
-  const id = evolutionIdFromHash(location.hash);
-  if (id !== null && id !== hooks.evolutionId) void show(id);
+  const route = parseEvolutionHash(location.hash);
+  const state = breeding.state;
+  if (route === null) return;
+  const viewing = state.evolution !== null && state.viewing < state.evolution.generation ? state.viewing : null;
+  if (route.id !== state.evolution?.id || route.generation !== viewing) void breeding.open(route.id, route.generation);
 });
 
-function frame(now: number): void {
-  if (clock.running) {
-    grid.uniforms.sbTime.value = (now - clock.start) / 1000;
+function onBreedingChange(state: BreedingState, previous: BreedingState): void {
+  if (state.shown !== previous.shown) {
+    grid.setIndividuals(state.shown);
+    timer.compileDone();
+    timingFramePending = true;
+    hooks.ready = true;
     dirty = true;
   }
-  if (dirty && hooks.ready) hooks.renderOnce();
+  if (state.shown !== previous.shown || state.picks !== previous.picks) {
+    state.shown.forEach((individual, i) => grid.overlays.setPicked(i, state.picks.includes(String(individual.id))));
+  }
+  if (state.evolution !== previous.evolution && state.evolution !== null) {
+    const limit = Number(state.evolution.params['max_displacement']);
+    if (Number.isFinite(limit) && limit > 0) grid.uniforms.sbMaxDisplacement.value = limit;
+  }
+  hooks.evolutionId = state.evolution?.id ?? null;
+  updateHash(state, previous);
+  if (state.notice !== previous.notice || state.busy !== previous.busy) showNotice(state);
+  panel.showBreeding(state);
+}
+
+/** Keep the URL naming what is on show; a new evolution is a new history entry. */
+function updateHash(state: BreedingState, previous: BreedingState): void {
+  const evolution = state.evolution;
+  if (evolution === null) return;
+  const hash = evolutionHash(evolution.id, state.viewing < evolution.generation ? state.viewing : null);
+  if (location.hash === hash) return;
+  const newEvolution = previous.evolution !== null && previous.evolution.id !== evolution.id;
+  if (newEvolution) history.pushState(null, '', hash);
+  else history.replaceState(null, '', hash);
+}
+
+function showNotice(state: BreedingState): void {
+  const notice = state.notice;
+  if (notice?.kind === 'error') {
+    const lost = state.evolution === null && !startDialog.isOpen;
+    status.error(notice.text, lost ? { label: 'Start a new evolution', href: '/' } : undefined);
+  } else if (notice?.kind === 'info') {
+    status.info(notice.text, { fadeAfterMs: INFO_NOTICE_MS });
+  } else if (state.busy === 'load') {
+    status.info('Loading the evolution…');
+  } else {
+    status.clear();
+  }
+}
+
+function onKey(event: KeyboardEvent): void {
+  if (startDialog.isOpen) return;
+  if (help.isOpen) {
+    if (event.key === '?') {
+      event.preventDefault();
+      help.toggle();
+    }
+    return;
+  }
+  if (keyBelongsToControl(event.target, event.key)) return;
+  const match = matchShortcut(event);
+  if (match === null) return;
+  if (event.repeat && !REPEATABLE.has(match.command)) return;
+  event.preventDefault();
+  run(match.command, match.cell);
+}
+
+const REPEATABLE = new Set<Command>([
+  'orbitLeft', 'orbitRight', 'orbitUp', 'orbitDown', 'zoomIn', 'zoomOut',
+  'timeBack', 'timeForward', 'slower', 'faster', 'amplitudeDown', 'amplitudeUp',
+]); // prettier-ignore
+
+function run(command: Command, cell = 0): void {
+  const now = performance.now();
+  const rig = grid.rig;
+  switch (command) {
+    case 'pick':
+      return breeding.togglePick(cell);
+    case 'solo':
+      return setSolo(grid.soloCell === cell ? null : cell);
+    case 'grid':
+      return setSolo(null);
+    case 'next':
+      return void breeding.next();
+    case 'step': {
+      const count = panel.stepCountValue();
+      if (count !== null) void breeding.step(count);
+      return;
+    }
+    case 'back':
+      return void breeding.back();
+    case 'forward':
+      return void breeding.forward();
+    case 'start':
+      return openStartDialog();
+    case 'help':
+      return help.toggle();
+    case 'playPause':
+      if (clock.playing) clock.pause(now);
+      else clock.play(now);
+      dirty = true;
+      return refreshAnimationPanel();
+    case 'timeBack':
+    case 'timeForward':
+      clock.pause(now);
+      clock.setTime(clock.time(now) + (command === 'timeBack' ? -0.1 : 0.1), now);
+      dirty = true;
+      return refreshAnimationPanel();
+    case 'slower':
+      return setSpeed(clock.speed / 1.25);
+    case 'faster':
+      return setSpeed(clock.speed * 1.25);
+    case 'amplitudeDown':
+      return setAmplitude(amplitude - 0.1);
+    case 'amplitudeUp':
+      return setAmplitude(amplitude + 0.1);
+    case 'orbitLeft':
+      return rig.orbit(KEY_ORBIT_RADIANS, 0);
+    case 'orbitRight':
+      return rig.orbit(-KEY_ORBIT_RADIANS, 0);
+    case 'orbitUp':
+      return rig.orbit(0, KEY_ORBIT_RADIANS);
+    case 'orbitDown':
+      return rig.orbit(0, -KEY_ORBIT_RADIANS);
+    case 'zoomIn':
+      return rig.zoom(KEY_ZOOM_FACTOR);
+    case 'zoomOut':
+      return rig.zoom(1 / KEY_ZOOM_FACTOR);
+    case 'resetView':
+      return rig.reset();
+  }
+}
+
+function setSolo(cell: number | null): void {
+  grid.setSolo(cell);
+  gridButton.hidden = cell === null;
+  document.body.classList.toggle('solo', cell !== null);
+  dirty = true;
+}
+
+function setSpeed(speed: number): void {
+  clock.setSpeed(Math.min(SPEED_MAX, Math.max(SPEED_MIN, speed)), performance.now());
+  refreshAnimationPanel();
+}
+
+function setAmplitude(value: number): void {
+  amplitude = Math.round(Math.min(AMPLITUDE_MAX, Math.max(0, value)) * 100) / 100;
+  grid.uniforms.sbAmplitude.value = amplitude;
+  dirty = true;
+  refreshAnimationPanel();
+}
+
+function refreshAnimationPanel(now = performance.now()): void {
+  panelRefreshed = now;
+  panel.showAnimation({ playing: clock.playing, speed: clock.speed, time: clock.time(now), amplitude });
+}
+
+function openStartDialog(): void {
+  const state = breeding.state;
+  if (state.busy !== null) return;
+  startDialog.open(state.evolution?.params ?? null, state.evolution !== null);
+}
+
+function renderNow(now: number): void {
+  grid.uniforms.sbTime.value = clock.time(now);
+  grid.render(now);
+  dirty = false;
+  hooks.frames++;
+  if (timingFramePending) {
+    timingFramePending = false;
+    // The next animation frame comes once this one is presented.
+    requestAnimationFrame(() => timer.frameDone());
+  }
+}
+
+function frame(now: number): void {
+  if (grid.poll(now)) dirty = true;
+  // A frame that keeps a slow (software) GPU busy holds up the page's main thread for
+  // about a frame, and a response needs several tasks there; so while a request runs
+  // the clock alone draws no frames (the camera still does).
+  if (clock.playing && breeding.state.busy === null) dirty = true;
+  if (dirty && hooks.ready) renderNow(now);
+  if (clock.playing && now - panelRefreshed > PANEL_REFRESH_MS) refreshAnimationPanel(now);
   requestAnimationFrame(frame);
 }
 
-/** Show evolution `id`, or a new one when `id` is null. */
-async function show(id: string | null): Promise<void> {
-  status.info(id === null ? 'Starting an evolution…' : 'Loading the evolution…');
-  try {
-    const evolution = id === null ? await api.createEvolution({}) : await api.getEvolution(id);
-    await showModel(modelIdOf(evolution));
-    hooks.evolutionId = evolution.id;
-    history.replaceState(null, '', evolutionHash(evolution.id));
-    grid.setIndividuals(evolution.shown);
-    hooks.renderOnce();
-    hooks.ready = true;
-    status.clear();
-  } catch (error) {
-    const message = error instanceof Error ? error.message : String(error);
-    status.error(message, id === null ? undefined : { label: 'Start a new evolution', href: '/' });
-  }
-}
-
-async function showModel(id: string): Promise<void> {
+async function showModel(evolution: Evolution): Promise<void> {
+  const id = modelIdOf(evolution);
   if (id === loadedModelId) return;
-  status.info('Loading the model…');
   const model = await api.getModel(id);
   grid.setGeometry(geometryFromJson(model.model));
   loadedModelId = id;
@@ -111,11 +362,35 @@ function modelIdOf(evolution: Evolution): string {
   return DEFAULT_MODEL;
 }
 
+/** Picks kept per tab in sessionStorage, so a reload keeps them. */
+function sessionPicks(): PickMemory {
+  const key = (id: string, generation: number) => `shapebreeder:picks:${id}:${generation}`;
+  return {
+    get(id, generation) {
+      try {
+        const value = JSON.parse(sessionStorage.getItem(key(id, generation)) ?? 'null') as unknown;
+        return Array.isArray(value) ? value.map(String) : null;
+      } catch {
+        return null;
+      }
+    },
+    set(id, generation, picks) {
+      try {
+        sessionStorage.setItem(key(id, generation), JSON.stringify(picks));
+      } catch {
+        // Storage full or refused: picks then last as long as the page.
+      }
+    },
+  };
+}
+
 function byId(id: string): HTMLElement {
   const element = document.getElementById(id);
   if (element === null) throw new Error(`index.html has no #${id}`);
   return element;
 }
 
-void show(evolutionIdFromHash(location.hash));
+const route = parseEvolutionHash(location.hash);
+if (route === null) startDialog.open(null, false);
+else void breeding.open(route.id, route.generation);
 requestAnimationFrame(frame);

@@ -1,12 +1,20 @@
-// The DOM over each cell: its number, the equation as a caption, and any error.
-// Text goes in through textContent only: equations are never HTML.
+// The DOM over each cell: its number, a "picked" mark, the equation with a copy
+// button, a compile error or a note. Text goes in through textContent only:
+// equations are never HTML. The overlays let drags and clicks through to the canvas
+// except on the caption and its button.
 import type { Rect } from '../layout';
 
 interface CellElements {
   root: HTMLElement;
+  badge: HTMLElement;
+  footer: HTMLElement;
   caption: HTMLElement;
+  copy: HTMLButtonElement;
   error: HTMLElement;
+  note: HTMLElement;
 }
+
+const COPIED_MS = 1500;
 
 export class CellOverlays {
   private readonly cells: CellElements[] = [];
@@ -17,22 +25,36 @@ export class CellOverlays {
       cell.dataset['cell'] = String(i);
       const number = element('span', 'cell-number');
       number.textContent = String(i + 1);
+      number.setAttribute('aria-hidden', 'true');
+      const badge = element('span', 'cell-badge');
+      badge.textContent = 'picked';
+      badge.hidden = true;
+      const footer = element('div', 'cell-footer');
+      footer.hidden = true;
       const caption = element('div', 'cell-caption');
-      caption.hidden = true;
+      const copy = element('button', 'cell-copy') as HTMLButtonElement;
+      copy.type = 'button';
+      copy.textContent = 'Copy';
+      copy.setAttribute('aria-label', `Copy the equation of cell ${i + 1}`);
+      copy.addEventListener('click', () => void this.copy(i));
+      footer.append(caption, copy);
       const error = element('div', 'cell-error');
       error.hidden = true;
       error.setAttribute('role', 'alert');
-      cell.append(number, caption, error);
+      const note = element('div', 'cell-note');
+      note.hidden = true;
+      note.setAttribute('role', 'status');
+      cell.append(number, badge, footer, error, note);
       root.append(cell);
-      this.cells.push({ root: cell, caption, error });
+      this.cells.push({ root: cell, badge, footer, caption, copy, error, note });
     }
   }
 
-  /** Move each overlay onto its cell's rectangle. */
+  /** Move each overlay onto its cell's rectangle; an empty rectangle hides it. */
   place(rects: Rect[]): void {
     this.cells.forEach((cell, i) => {
       const rect = rects[i];
-      cell.root.hidden = rect === undefined;
+      cell.root.hidden = rect === undefined || rect.w === 0 || rect.h === 0;
       if (rect === undefined) return;
       cell.root.style.left = `${rect.x}px`;
       cell.root.style.top = `${rect.y}px`;
@@ -43,20 +65,68 @@ export class CellOverlays {
 
   /** The equation under cell `index` (null hides it); the full text is its tooltip. */
   showCaption(index: number, text: string | null): void {
-    const caption = this.cells[index]?.caption;
-    if (caption === undefined) return;
-    caption.textContent = text ?? '';
-    caption.title = text ?? '';
-    caption.hidden = text === null;
+    const cell = this.cells[index];
+    if (cell === undefined) return;
+    cell.caption.textContent = text ?? '';
+    cell.caption.title = text ?? '';
+    cell.footer.hidden = text === null;
+    cell.copy.textContent = 'Copy';
   }
 
   /** An error message over cell `index` (null clears it). */
   showError(index: number, message: string | null): void {
-    const error = this.cells[index]?.error;
-    if (error === undefined) return;
-    error.textContent = message ?? '';
-    error.hidden = message === null;
+    show(this.cells[index]?.error, message);
   }
+
+  /** A quieter note over cell `index`, e.g. that nothing is visible (null clears it). */
+  showNote(index: number, message: string | null): void {
+    show(this.cells[index]?.note, message);
+  }
+
+  setPicked(index: number, picked: boolean): void {
+    const cell = this.cells[index];
+    if (cell === undefined) return;
+    cell.root.classList.toggle('picked', picked);
+    cell.badge.hidden = !picked;
+  }
+
+  /** Highlight the cell under the pointer (null: none). */
+  setHover(index: number | null): void {
+    this.cells.forEach((cell, i) => cell.root.classList.toggle('hover', i === index));
+  }
+
+  /** Copy cell `index`'s equation; where the clipboard is refused, select it instead. */
+  private async copy(index: number): Promise<void> {
+    const cell = this.cells[index];
+    if (cell === undefined) return;
+    const text = cell.caption.textContent ?? '';
+    try {
+      await navigator.clipboard.writeText(text);
+      flash(cell.copy, 'Copied');
+    } catch {
+      const selection = window.getSelection();
+      const range = document.createRange();
+      range.selectNodeContents(cell.caption);
+      selection?.removeAllRanges();
+      selection?.addRange(range);
+      cell.caption.classList.add('selected');
+      flash(cell.copy, 'Ctrl+C', () => cell.caption.classList.remove('selected'));
+    }
+  }
+}
+
+function show(node: HTMLElement | undefined, message: string | null): void {
+  if (node === undefined) return;
+  if (node.textContent !== (message ?? '')) node.textContent = message ?? '';
+  node.hidden = message === null;
+}
+
+function flash(button: HTMLButtonElement, text: string, after?: () => void): void {
+  button.textContent = text;
+  window.setTimeout(() => {
+    button.textContent = 'Copy';
+    after?.();
+  }, COPIED_MS);
 }
 
 function element(tag: string, className: string): HTMLElement {

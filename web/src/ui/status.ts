@@ -1,4 +1,5 @@
-// One line of status over the grid: progress while loading, and readable errors.
+// One line of status over the grid: progress while loading, notices, and readable
+// errors (which stay until dismissed or replaced).
 
 /** A link offered with an error, such as "Start a new evolution". */
 export interface StatusAction {
@@ -7,10 +8,22 @@ export interface StatusAction {
 }
 
 export class StatusBanner {
-  constructor(private readonly element: HTMLElement) {}
+  private timer: number | undefined;
 
-  info(message: string): void {
+  /** `onDismiss` runs when the message goes: closed by the person, or faded. */
+  constructor(
+    private readonly element: HTMLElement,
+    private readonly onDismiss: () => void = () => undefined,
+  ) {}
+
+  info(message: string, options: { fadeAfterMs?: number } = {}): void {
     this.show(message, 'info');
+    if (options.fadeAfterMs !== undefined) {
+      this.timer = window.setTimeout(() => {
+        this.clear();
+        this.onDismiss();
+      }, options.fadeAfterMs);
+    }
   }
 
   error(message: string, action?: StatusAction): void {
@@ -18,11 +31,13 @@ export class StatusBanner {
   }
 
   clear(): void {
+    window.clearTimeout(this.timer);
     this.element.hidden = true;
     this.element.replaceChildren();
   }
 
   private show(message: string, kind: 'info' | 'error', action?: StatusAction): void {
+    window.clearTimeout(this.timer);
     const text = document.createElement('span');
     text.className = 'status-message';
     text.textContent = message;
@@ -34,6 +49,16 @@ export class StatusBanner {
       link.textContent = action.label;
       this.element.append(' ', link);
     }
+    const close = document.createElement('button');
+    close.type = 'button';
+    close.className = 'status-close';
+    close.textContent = '×';
+    close.setAttribute('aria-label', 'Dismiss this message');
+    close.addEventListener('click', () => {
+      this.clear();
+      this.onDismiss();
+    });
+    this.element.append(close);
     this.element.dataset['kind'] = kind;
     this.element.setAttribute('role', kind === 'error' ? 'alert' : 'status');
     this.element.hidden = false;
