@@ -75,9 +75,12 @@ def watched(browser, live_server) -> Iterator[Watched]:
     context.close()
 
 
-def open_grid(watched: Watched, base_url: str, hash_: str = "") -> dict:
+def open_grid(watched: Watched, base_url: str, hash_: str = "", params: dict | None = None) -> dict:
+    """Open the page: with no hash, start an evolution through the Start dialog."""
     page = watched.page
     page.goto(f"{base_url}/{hash_}")
+    if not hash_:
+        start_from_dialog(page, params or {})
     page.wait_for_function(
         "() => window.__shapebreeder?.ready === true || !document.getElementById('status')?.hidden "
         "&& document.getElementById('status')?.dataset.kind === 'error'",
@@ -87,6 +90,23 @@ def open_grid(watched: Watched, base_url: str, hash_: str = "") -> dict:
     assert page.evaluate("window.__shapebreeder.ready"), f"page shows an error: {status.text_content()}"
     page.evaluate("window.__shapebreeder.setTime(1.0)")
     return read_canvas(page)
+
+
+def start_from_dialog(page, params: dict) -> None:
+    """Fill the Start dialog's fields named in ``params`` (by their form names) and start."""
+    dialog = page.locator("#start-dialog")
+    dialog.wait_for(state="visible", timeout=READY_TIMEOUT_MS)
+    for name, value in params.items():
+        field = dialog.locator(f"[name='{name}']")
+        if field.evaluate("e => e.tagName") == "SELECT":
+            field.select_option(str(value))
+        else:
+            field.fill(str(value))
+    dialog.get_by_role("button", name="Start evolution").click()
+
+
+def canvas_size(page) -> tuple[int, int]:
+    return tuple(page.evaluate("(() => { const c = document.getElementById('view'); return [c.clientWidth, c.clientHeight]; })()"))
 
 
 def read_canvas(page) -> dict:
@@ -122,10 +142,13 @@ def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_ser
     save_screenshot(page, tmp_path)
 
     rects = frame["rects"]
+    width, height = canvas_size(page)
+    # The panel sits above the grid in a square window; the grid takes the rest.
+    assert width == 900 and 700 <= height < 900, (width, height)
     assert len(rects) == 9
-    assert all(r["w"] >= 290 and r["h"] >= 290 for r in rects), rects
+    assert all(r["w"] >= 290 and r["h"] >= height // 3 - 4 for r in rects), rects
     assert rects[0]["x"] == 0 and rects[0]["y"] == 0
-    assert rects[8]["x"] + rects[8]["w"] == 900 and rects[8]["y"] + rects[8]["h"] == 900
+    assert rects[8]["x"] + rects[8]["w"] == width and rects[8]["y"] + rects[8]["h"] == height
 
     fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
     assert all(f > MIN_DRAWN_FRACTION for f in fractions), f"drawn fraction per cell: {fractions}"
@@ -231,15 +254,19 @@ def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_ser
 def test_grid_follows_the_window_size(watched: Watched, live_server):
     open_grid(watched, live_server)
     page = watched.page
-    page.set_viewport_size({"width": 600, "height": 420})
+    # Wider than tall: the panel moves beside the grid.
+    page.set_viewport_size({"width": 900, "height": 420})
     page.wait_for_function("() => window.__shapebreeder.cells()[8]?.y + window.__shapebreeder.cells()[8]?.h === 420")
     frame = read_canvas(page)
-    assert frame["image"].shape[:2] == (420, 600)
+    width, height = canvas_size(page)
+    assert height == 420 and 600 <= width < 900, (width, height)
+    assert frame["image"].shape[:2] == (420, width)
     rects = frame["rects"]
-    assert rects[8]["x"] + rects[8]["w"] == 600
-    assert all(190 <= r["w"] <= 200 and 130 <= r["h"] <= 140 for r in rects), rects
+    assert rects[8]["x"] + rects[8]["w"] == width
+    assert all(abs(r["w"] - (width - 4) / 3) <= 1 and 136 <= r["h"] <= 140 for r in rects), rects
+    canvas = page.locator("#view").bounding_box()
     overlay = page.locator(".cell").nth(4).bounding_box()
-    assert (overlay["x"], overlay["y"], overlay["width"], overlay["height"]) == (
+    assert (overlay["x"] - canvas["x"], overlay["y"] - canvas["y"], overlay["width"], overlay["height"]) == (
         rects[4]["x"], rects[4]["y"], rects[4]["w"], rects[4]["h"]
     )
     fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
