@@ -10,7 +10,7 @@ import {
   Vector3,
   WebGLRenderer,
 } from 'three';
-import type { BufferGeometry, Material, WebGLProgram } from 'three';
+import type { BufferGeometry, Material, Object3D, WebGLProgram } from 'three';
 import type { Individual } from './api';
 import { CameraRig } from './cameras';
 import { CELL_COUNT, cellAt, layoutCells, soloCells, toGlRect } from './layout';
@@ -25,6 +25,18 @@ const GAP = 2;
 // The key light sits above and to the left of the viewer, in camera space.
 const KEY_LIGHT_OFFSET = new Vector3(-0.9, 0.7, 0.35);
 
+/** A cell's lights in `scene`: a sky/ground fill and the key light it returns (see placeKeyLight). */
+export function addCellLights(scene: Scene): DirectionalLight {
+  const key = new DirectionalLight(0xfff8ee, 2.0);
+  scene.add(new HemisphereLight(0xdde4ee, 0x1c1a18, 0.9), key);
+  return key;
+}
+
+/** Put the key light above and to the left of `camera` (whose world matrix is current). */
+export function placeKeyLight(light: DirectionalLight, camera: Object3D): void {
+  light.position.copy(camera.localToWorld(KEY_LIGHT_OFFSET.clone().multiplyScalar(20)));
+}
+
 export interface GridInfo {
   programs: number;
   geometries: number;
@@ -37,7 +49,7 @@ export class Grid {
   readonly rig: CameraRig;
   readonly overlays: CellOverlays;
   private readonly scene = new Scene();
-  private readonly keyLight = new DirectionalLight(0xfff8ee, 2.0);
+  private readonly keyLight: DirectionalLight;
   private readonly meshes: Mesh[] = [];
   private readonly visibility: VisibilityCheck;
   private individuals: Individual[] = [];
@@ -63,8 +75,7 @@ export class Grid {
     this.rig = new CameraRig(canvas, CELL_COUNT);
     this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
     this.visibility = new VisibilityCheck(this.renderer.getContext() as WebGL2RenderingContext, CELL_COUNT);
-    this.scene.add(new HemisphereLight(0xdde4ee, 0x1c1a18, 0.9));
-    this.scene.add(this.keyLight);
+    this.keyLight = addCellLights(this.scene);
     this.resizeIfNeeded();
   }
 
@@ -131,7 +142,7 @@ export class Grid {
     renderer.setScissorTest(true);
     renderer.setClearColor(BACKGROUND);
     this.rig.master.updateMatrixWorld();
-    this.keyLight.position.copy(this.rig.master.localToWorld(KEY_LIGHT_OFFSET.clone().multiplyScalar(20)));
+    placeKeyLight(this.keyLight, this.rig.master);
     const check = this.visibility.begin(now);
     this.rects.forEach((rect, i) => {
       if (rect.w === 0 || rect.h === 0) return;
