@@ -71,9 +71,9 @@ def _out(row, has_thumbnail: bool) -> dict:
 @endpoint(bp, "GET", "/perturbations", "The gallery: search by name or equation, newest or oldest first",
           query=PerturbationQuery, response=PerturbationList, errors=(400,))
 def list_perturbations(query: PerturbationQuery):
-    rows, total, next_cursor = store.list_page(database(), query.q, query.sort == "newest", query.limit, query.cursor)
-    return PerturbationList(items=[PerturbationOut(**_out(r, r.has_thumbnail)) for r in rows], total=total,
-                            next=next_cursor)
+    page = store.list_page(database(), query.q, query.sort == "newest", query.limit, query.cursor)
+    return PerturbationList(items=[PerturbationOut(**_out(r, r.has_thumbnail)) for r in page.rows], total=page.total,
+                            total_is_exact=page.total_is_exact, next=page.next)
 
 
 @endpoint(bp, "POST", "/perturbations", "Save a perturbation to the gallery; returns its owner token",
@@ -92,7 +92,7 @@ def create(body: PerturbationIn):
           response=PerturbationOut, errors=(404,))
 def read(perturbation_id: int):
     row = store.get(database(), perturbation_id)
-    return PerturbationOut(**_out(row, row.thumbnail is not None))
+    return PerturbationOut(**_out(row, row.has_thumbnail))
 
 
 @endpoint(bp, "DELETE", "/perturbations/<id:perturbation_id>", "Delete with the owner token (Authorization: Bearer)",

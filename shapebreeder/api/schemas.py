@@ -297,8 +297,8 @@ CURSOR = Field(default=None, max_length=200, description="`next` of the page bef
 
 class PerturbationList(BaseModel):
     items: list[PerturbationOut]
-    total: int = Field(description="matches, counted up to total_limit")
-    total_is_exact: bool = Field(True, description="false when there are more than total (the count stopped)")
+    total: int = Field(description="matches, counted up to 1,000")
+    total_is_exact: bool = Field(True, description="false when there are more than total (the count stopped at 1,000)")
     next: str | None
 
 

@@ -11,18 +11,20 @@ from .tables import Model
 from .tokens import hash_token, new_id, new_token, token_matches
 
 
-def list_page(database: Database, limit: int, cursor: str | None) -> tuple[list[Model], int, str | None]:
+# Everything but the geometry (megabytes for a sample): a list shows summaries.
+_SUMMARY = [c for c in Model.__table__.columns if c.name not in ("geometry", "owner_token_hash")]
+
+
+def list_page(database: Database, limit: int, cursor: str | None) -> tuple[list, int, str | None]:
     """Samples first, then uploads newest first; ``next`` is an opaque cursor."""
+    offset = decode_cursor(cursor)
+    if not isinstance(offset, int) or isinstance(offset, bool) or not 0 <= offset <= 10**7:
+        raise BadCursor("cursor is not one this server gave out")
     with database.session() as session:
         total = session.scalar(select(func.count()).select_from(Model)) or 0
-        query = select(Model).order_by(Model.sample.desc(), Model.created_at.desc(), Model.id.desc())
-        offset = decode_cursor(cursor)
-        if not isinstance(offset, int) or isinstance(offset, bool) or not 0 <= offset <= 10**7:
-            raise BadCursor("cursor is not one this server gave out")
-        rows = list(session.scalars(query.offset(offset).limit(limit + 1)))
+        query = select(*_SUMMARY).order_by(Model.sample.desc(), Model.created_at.desc(), Model.id.desc())
+        rows = list(session.execute(query.offset(offset).limit(limit + 1)))
         next_cursor = encode_cursor(offset + limit) if len(rows) > limit else None
-        for row in rows:
-            session.expunge(row)
         return rows[:limit], total, next_cursor
 
 

@@ -1,20 +1,39 @@
-"""The public gallery of saved perturbations: search, keyset pages, thumbnails."""
+"""The public gallery of saved perturbations: search, keyset pages, thumbnails.
+
+Counting matches is capped: a list says how many up to TOTAL_CAP, and "more" past it,
+so no request counts a hundred thousand rows.  A search first asks the trigram index
+(see tables.Perturbation) for up to TOTAL_CAP + 1 matching ids.  That probe is the
+capped count, and it picks the plan: a rare term's few ids are sorted directly; a
+common term is found by walking the (created_at, id) index, where matches are dense.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import and_, func, or_, select
+from sqlalchemy import and_, func, or_, select, text
 
 from .db import Database
 from .errors import NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
-from .tables import Perturbation, utcnow
+from .tables import Perturbation, Thumbnail, utcnow
 from .tokens import hash_token, new_token, token_matches
 
+TOTAL_CAP = 1000
+MIN_INDEXED_LENGTH = 3  # a trigram index cannot answer shorter substrings
 
-def _escape_like(text: str) -> str:
-    return text.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
+
+@dataclass(frozen=True)
+class Page:
+    rows: list
+    total: int  # at most TOTAL_CAP
+    total_is_exact: bool
+    next: str | None
+
+
+def _escape_like(text_: str) -> str:
+    return text_.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
 
 
 def add(
@@ -30,13 +49,16 @@ def add(
     token = new_token()
     row = Perturbation(
         name=name, note=note, genome=genome, text=text, search_text=f"{name}\n{note}\n{text}".lower(),
-        model_id=model_id, parent_id=parent_id, thumbnail=thumbnail, owner_token_hash=hash_token(token),
-        created_at=utcnow(),
+        model_id=model_id, parent_id=parent_id, has_thumbnail=thumbnail is not None,
+        owner_token_hash=hash_token(token), created_at=utcnow(),
     )
     with database.session(write=True) as session:
         if parent_id is not None and session.get(Perturbation, parent_id) is None:
             raise NotFound("perturbation", parent_id)
         session.add(row)
+        session.flush()
+        if thumbnail is not None:
+            session.add(Thumbnail(perturbation_id=row.id, png=thumbnail))
         session.flush()
         session.expunge(row)
     return row, token
@@ -54,22 +76,53 @@ def get(database: Database, perturbation_id: int) -> Perturbation:
 def thumbnail(database: Database, perturbation_id: int) -> bytes | None:
     with database.session() as session:
         row = session.execute(
-            select(Perturbation.thumbnail).where(Perturbation.id == perturbation_id)
+            select(Perturbation.id, Thumbnail.png)
+            .outerjoin(Thumbnail, Thumbnail.perturbation_id == Perturbation.id)
+            .where(Perturbation.id == perturbation_id)
         ).first()
         if row is None:
             raise NotFound("perturbation", perturbation_id)
-        return row[0]
+        return row.png
 
 
-def list_page(
-    database: Database, q: str, newest_first: bool, limit: int, cursor: str | None
-) -> tuple[list[Perturbation], int, str | None]:
+_LISTED = [c for c in Perturbation.__table__.columns if c.name not in ("search_text", "owner_token_hash")]
+
+
+def _has_search_index(database: Database, session) -> bool:
+    if not database.is_sqlite:
+        return False  # PostgreSQL's planner picks the trigram index by itself
+    cached = getattr(database, "_sqlite_search_index", None)
+    if cached is None:
+        cached = session.execute(
+            text("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'perturbation_search'")
+        ).first() is not None
+        database._sqlite_search_index = cached  # type: ignore[attr-defined]
+    return cached
+
+
+def _contains(database: Database, needle: str):
+    """search_text contains ``needle``, said so that the database can use its index."""
+    if len(needle) >= MIN_INDEXED_LENGTH:
+        return Perturbation.search_text.like(f"%{_escape_like(needle)}%", escape="\\")
+    # Trigrams cannot answer a shorter needle, and PostgreSQL would still walk the
+    # whole GIN index for a LIKE: strpos/instr, which no index serves, make it scan.
+    position = func.instr if database.is_sqlite else func.strpos
+    return position(Perturbation.search_text, needle) > 0
+
+
+def _probe(database: Database, session, needle: str) -> list[int]:
+    """Up to TOTAL_CAP + 1 ids whose search text contains ``needle``."""
+    plain = len(needle) >= MIN_INDEXED_LENGTH and not any(c in needle for c in "%_\\")
+    if plain and _has_search_index(database, session):
+        statement = text("SELECT rowid FROM perturbation_search WHERE search_text LIKE :pattern LIMIT :n")
+        return list(session.scalars(statement, {"pattern": f"%{needle}%", "n": TOTAL_CAP + 1}))
+    query = select(Perturbation.id).where(_contains(database, needle)).limit(TOTAL_CAP + 1)
+    return list(session.scalars(query))
+
+
+def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor: str | None) -> Page:
     """A page ordered by (created_at, id), resumed from an opaque keyset cursor."""
-    columns = [c for c in Perturbation.__table__.columns if c.name not in ("thumbnail", "search_text", "owner_token_hash")]
     conditions = []
-    if q.strip():
-        conditions.append(Perturbation.search_text.like(f"%{_escape_like(q.strip().lower())}%", escape="\\"))
-    count_query = select(func.count()).select_from(Perturbation).where(*conditions)
     key = decode_cursor(cursor, default=None)
     if key is not None:
         try:
@@ -79,20 +132,35 @@ def list_page(
         if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**31:
             raise BadCursor("cursor is not one this server gave out")
         if newest_first:
-            conditions.append(or_(Perturbation.created_at < created, and_(Perturbation.created_at == created, Perturbation.id < ident)))
+            conditions.append(or_(Perturbation.created_at < created,
+                                  and_(Perturbation.created_at == created, Perturbation.id < ident)))
         else:
-            conditions.append(or_(Perturbation.created_at > created, and_(Perturbation.created_at == created, Perturbation.id > ident)))
-    order = (Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first else (Perturbation.created_at, Perturbation.id)
-    query = select(*columns, Perturbation.thumbnail.isnot(None).label("has_thumbnail")).where(*conditions).order_by(*order).limit(limit + 1)
+            conditions.append(or_(Perturbation.created_at > created,
+                                  and_(Perturbation.created_at == created, Perturbation.id > ident)))
+    order = ((Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first
+             else (Perturbation.created_at, Perturbation.id))
+    needle = q.strip().lower()
     with database.session() as session:
-        total = session.scalar(count_query) or 0
+        if needle:
+            ids = _probe(database, session, needle)
+            if not ids:
+                return Page([], 0, True, None)
+            if len(ids) <= TOTAL_CAP:  # rare: sort the few matches
+                conditions.append(Perturbation.id.in_(ids))
+            else:  # common: walk the created index, matches are dense
+                conditions.append(_contains(database, needle))
+            matches = len(ids)
+        else:
+            capped = select(Perturbation.id).limit(TOTAL_CAP + 1).subquery()
+            matches = session.scalar(select(func.count()).select_from(capped)) or 0
+        query = select(*_LISTED).where(*conditions).order_by(*order).limit(limit + 1)
         rows = list(session.execute(query))
     page = rows[:limit]
     next_cursor = None
     if len(rows) > limit:
         last = page[-1]
         next_cursor = encode_cursor([last.created_at.isoformat(), last.id])
-    return page, total, next_cursor
+    return Page(page, min(matches, TOTAL_CAP), matches <= TOTAL_CAP, next_cursor)
 
 
 def delete(database: Database, perturbation_id: int, token: str | None) -> bool:

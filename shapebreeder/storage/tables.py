@@ -69,11 +69,19 @@ class Model(Base):
     owner_token_hash: Mapped[str | None] = mapped_column(String(64), nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
 
-    __table_args__ = (Index("ix_models_created", "created_at", "id"),)
+    # The list's order (samples first, then newest), so a page is an index walk.
+    __table_args__ = (Index("ix_models_listing", "sample", "created_at", "id"),)
 
 
 class Perturbation(Base):
-    """A saved deformation in the public gallery."""
+    """A saved deformation in the public gallery.
+
+    Search is a substring match on ``search_text``, served by an index of its trigrams:
+    pg_trgm's GIN index on PostgreSQL, and on SQLite the FTS5 table perturbation_search
+    (tokenize=trigram), kept in step by triggers.  Both are made in migration 0002 and
+    are not ORM objects (see SEARCH_INDEX_OBJECTS).  A migration that recreates this
+    table on SQLite (batch mode) must make the triggers again.
+    """
 
     __tablename__ = "perturbations"
 
@@ -87,8 +95,28 @@ class Perturbation(Base):
     parent_id: Mapped[int | None] = mapped_column(
         Integer, ForeignKey("perturbations.id", ondelete="SET NULL"), nullable=True
     )
-    thumbnail: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
+    has_thumbnail: Mapped[bool] = mapped_column(Boolean, nullable=False, default=False)
     owner_token_hash: Mapped[str] = mapped_column(String(64), nullable=False)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
 
     __table_args__ = (Index("ix_perturbations_created", "created_at", "id"),)
+
+
+class Thumbnail(Base):
+    """A perturbation's PNG, in a table of its own so that gallery rows stay small
+    (on SQLite a blob in the row pushes the columns after it onto overflow pages)."""
+
+    __tablename__ = "perturbation_thumbnails"
+
+    perturbation_id: Mapped[int] = mapped_column(
+        Integer, ForeignKey("perturbations.id", ondelete="CASCADE"), primary_key=True
+    )
+    png: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)
+
+
+# Database objects of the search index that the ORM does not describe (migration 0002).
+SEARCH_INDEX_OBJECTS = frozenset({
+    "ix_perturbations_search_trgm",  # PostgreSQL
+    "ix_perturbations_search_scan", "perturbation_search", "perturbation_search_data", "perturbation_search_idx",  # SQLite FTS5
+    "perturbation_search_content", "perturbation_search_docsize", "perturbation_search_config",
+})

@@ -6,7 +6,7 @@ from sqlalchemy import inspect, text
 
 from shapebreeder.storage.db import Database
 from shapebreeder.storage.migrate import upgrade
-from shapebreeder.storage.tables import Base, Model
+from shapebreeder.storage.tables import SEARCH_INDEX_OBJECTS, Base, Model
 
 
 def test_upgrade_matches_the_models_and_is_idempotent(database_url):
@@ -14,9 +14,12 @@ def test_upgrade_matches_the_models_and_is_idempotent(database_url):
     upgrade(database)
     upgrade(database)  # a second start changes nothing
     with database.engine.connect() as connection:
-        diff = compare_metadata(MigrationContext.configure(connection), Base.metadata)
+        # The trigram search index is not an ORM object (tables.SEARCH_INDEX_OBJECTS).
+        context = MigrationContext.configure(connection, opts={
+            "include_name": lambda name, kind, _parent: name not in SEARCH_INDEX_OBJECTS})
+        diff = compare_metadata(context, Base.metadata)
         assert diff == [], diff
-        assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0001"
+        assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0002"
     with database.session() as session:
         assert session.query(Model).filter(Model.sample.is_(True)).count() == 3
     database.dispose()
