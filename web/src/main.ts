@@ -27,7 +27,7 @@ const DEFAULT_MODEL = 'human';
 const AMPLITUDE_MAX = 3;
 const INFO_NOTICE_MS = 6000;
 // The panel's time slider and readouts follow the clock this often, not every frame.
-const PANEL_REFRESH_MS = 100;
+const PANEL_REFRESH_MS = 250;
 
 /** What browser tests and bench/render.py drive; see tests/browser/. */
 export interface TestHooks {
