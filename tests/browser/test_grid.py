@@ -79,6 +79,9 @@ def open_grid(watched: Watched, base_url: str, hash_: str = "", params: dict | N
     """Open the page: with no hash, start an evolution through the Start dialog."""
     page = watched.page
     page.goto(f"{base_url}/{hash_}")
+    # Pause the clock before the nine arrive: frames are then drawn on demand only.
+    page.wait_for_function("() => window.__shapebreeder !== undefined")
+    page.evaluate("window.__shapebreeder.setTime(1.0)")
     if not hash_:
         start_from_dialog(page, params or {})
     page.wait_for_function(
