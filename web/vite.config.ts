@@ -9,8 +9,16 @@ export default defineConfig({
     emptyOutDir: true,
     // No data: URLs, so a strict CSP needs no exceptions.
     assetsInlineLimit: 0,
-    // three.js alone is ~700 kB minified; one chunk is fine for this page.
+    // three.js alone is ~700 kB minified: one chunk, shared by the two pages.
     chunkSizeWarningLimit: 1000,
+    rolldownOptions: {
+      // bench.html is bench/render.py's plain three.js baseline, on the same three
+      // (paths relative to web/, where `npm run build` runs).
+      input: {
+        index: 'index.html',
+        bench: 'bench.html',
+      },
+    },
   },
   server: {
     // `npm run dev` against a server started with `shapebreeder serve --dev --port 8765`.

@@ -1,0 +1,210 @@
+"""Benchmark: the breeding screen's grid against plain three.js, and Next generation.
+
+Run alone: ``.venv/bin/python bench/render.py`` (``--quick`` for a smoke run).
+Needs the built front end (``cd web && npm run build``) and /usr/bin/chromium.
+
+In one headless Chromium (software WebGL, shared/BROWSER.md's flags), against a
+server this script starts on a fresh SQLite database, with one evolution (seed 1) on
+the default model (the human):
+
+(a) frames per second of web/bench.html: plain three.js drawing the same mesh nine
+    times in the same viewports, one material with a fixed trivial displacement;
+(b) frames per second of the app's grid animating that evolution's nine, with each
+    of the nine displacements replaced by (a)'s trivial one plus a different tiny
+    constant, so the nine stay nine programs: the app's own cost (nine programs,
+    compile checks, visibility queries, overlays, panel) on the same pixels as (a).
+    The ratio (b) / (a) is the figure with the target (>= 0.8);
+(c) the same grid with the evolution's own nine, for information: a random shape
+    that covers more of its cell costs more pixels on a software rasteriser;
+(d) "Next generation" to the new nine on screen, split into the request, the shader
+    compile and the first frame (the page's own performance.now() marks, exposed
+    as window.__shapebreeder.timings).
+
+The machine may be shared: each figure is the median of a few rounds, and the
+rounds alternate (a), (b), (c) so that a change in load hits all three alike.
+The server serves only / and /assets/, so bench.html (built beside index.html) is
+handed to the browser from disk by Playwright; its scripts come from the server.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+ROOT = Path(__file__).resolve().parents[1]
+STATIC = ROOT / "shapebreeder" / "static"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+    "--no-first-run",
+]
+VIEWPORT = {"width": 900, "height": 900}
+RATIO_TARGET = 0.8
+SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{ return ).*?; \}")
+
+COUNT_FRAMES = """async ([hooks, seconds]) => {
+  const read = () => window[hooks].frames;
+  const frames0 = read(), t0 = performance.now();
+  await new Promise((resolve) => setTimeout(resolve, seconds * 1000));
+  return (read() - frames0) / ((performance.now() - t0) / 1000);
+}"""
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
+    port = free_port()
+    log = open(folder / "server.log", "wb")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "shapebreeder", "serve", "--dev", "--port", str(port),
+         "--database", f"sqlite:///{folder / 'bench.sqlite3'}"],
+        stdout=log, stderr=subprocess.STDOUT, cwd=ROOT,
+    )  # fmt: skip
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            with urllib.request.urlopen(url + "/api/health", timeout=2):
+                return process, url
+        except OSError:
+            if process.poll() is not None or time.monotonic() > deadline:
+                process.kill()
+                sys.exit("server did not start:\n" + (folder / "server.log").read_text(errors="replace")[-2000:])
+            time.sleep(0.2)
+
+
+def create_evolution(url: str) -> str:
+    request = urllib.request.Request(
+        url + "/api/evolutions", method="POST", data=json.dumps({"params": {"seed": 1}}).encode(),
+        headers={"Content-Type": "application/json"},
+    )  # fmt: skip
+    with urllib.request.urlopen(request, timeout=60) as response:
+        return json.load(response)["id"]
+
+
+def trivial_nine(route) -> None:
+    """Answer a GET of the evolution with each displacement made (a)'s trivial one."""
+    if route.request.method != "GET":
+        return route.continue_()
+    response = route.fetch()
+    body = response.json()
+    for i, individual in enumerate(body["shown"]):
+        individual["glsl"], count = SB_F0.subn(rf"\g<1>0.3 * sin(y + t) + {i + 1}.0e-6; }}", individual["glsl"])
+        assert count == 1, individual["glsl"]
+    route.fulfill(response=response, body=json.dumps(body))
+
+
+def app_page(browser, url: str, evolution_id: str, trivial: bool = False):
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=1)
+    if trivial:
+        page.route(f"**/api/evolutions/{evolution_id}", trivial_nine)
+    page.goto(f"{url}/#/evolution/{evolution_id}")
+    page.wait_for_function("() => window.__shapebreeder.ready === true", timeout=120_000)
+    return page
+
+
+def plain_page(browser, url: str, width: int, height: int):
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=1)
+    html = (STATIC / "bench.html").read_text()
+    page.route("**/bench.html*", lambda route: route.fulfill(body=html, content_type="text/html"))
+    page.goto(f"{url}/bench.html?width={width}&height={height}")
+    page.wait_for_function("() => window.__bench.ready === true || window.__bench.error !== null", timeout=120_000)
+    error = page.evaluate("window.__bench.error")
+    if error:
+        sys.exit(f"bench.html failed: {error}")
+    return page
+
+
+def fps(page, hooks: str, warmup: float, seconds: float) -> float:
+    page.wait_for_timeout(warmup * 1000)
+    return page.evaluate(COUNT_FRAMES, [hooks, seconds])
+
+
+def next_generation_timings(page, count: int) -> list[dict]:
+    page.locator("#view").focus()
+    page.keyboard.press("1")
+    for _ in range(count):
+        before = page.evaluate("window.__shapebreeder.timings.length")
+        page.keyboard.press("Enter")
+        page.wait_for_function(f"() => window.__shapebreeder.timings.length > {before}", timeout=120_000)
+        # Let a few ordinary frames pass, as between a person's presses.
+        page.wait_for_timeout(500)
+    return page.evaluate("(n) => window.__shapebreeder.timings.slice(-n)", count)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a smoke run: one short round")
+    args = parser.parse_args()
+    rounds, warmup, seconds, presses = (1, 1.0, 2.0, 2) if args.quick else (3, 2.0, 6.0, 10)
+    for needed in (STATIC / "index.html", STATIC / "bench.html"):
+        if not needed.is_file():
+            sys.exit(f"{needed} is missing: run `cd web && npm run build`")
+
+    figures: dict[str, list[float]] = {"plain": [], "app": [], "app_own": []}
+    with tempfile.TemporaryDirectory() as folder:
+        server, url = start_server(Path(folder))
+        try:
+            evolution_id = create_evolution(url)
+            with sync_playwright() as playwright:
+                browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                probe = app_page(browser, url, evolution_id)
+                size = probe.evaluate("(() => { const c = document.getElementById('view'); return [c.clientWidth, c.clientHeight]; })()")
+                renderer = probe.evaluate(
+                    "(() => { const gl = document.getElementById('view').getContext('webgl2');"
+                    " const info = gl.getExtension('WEBGL_debug_renderer_info');"
+                    " return info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER); })()"
+                )
+                probe.close()
+                for _ in range(rounds):
+                    page = plain_page(browser, url, size[0], size[1])
+                    figures["plain"].append(fps(page, "__bench", warmup, seconds))
+                    page.close()
+                    page = app_page(browser, url, evolution_id, trivial=True)
+                    figures["app"].append(fps(page, "__shapebreeder", warmup, seconds))
+                    page.close()
+                    page = app_page(browser, url, evolution_id)
+                    figures["app_own"].append(fps(page, "__shapebreeder", warmup, seconds))
+                    page.close()
+                page = app_page(browser, url, evolution_id)
+                timings = next_generation_timings(page, presses)
+                page.close()
+                browser.close()
+        finally:
+            server.terminate()
+            server.wait(timeout=10)
+
+    plain, app, own = (statistics.median(figures[k]) for k in ("plain", "app", "app_own"))
+    ratio = app / plain if plain > 0 else float("nan")
+    print(f"renderer: {renderer}")
+    print(f"canvas: {size[0]} x {size[1]} CSS px, the human, nine cells; median of {rounds} round(s)")
+    print(f"(a) plain three.js, one trivial displacement:     {plain:6.2f} frames/s")
+    print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s")
+    print(f"    ratio (b) / (a): {ratio:5.2f}   target >= {RATIO_TARGET}: {'met' if ratio >= RATIO_TARGET else 'NOT MET'}")
+    print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s   ({own / plain:4.2f} of (a))")
+    print(f"(d) Next generation to the new nine on screen, {len(timings)} presses, ms (median, min-max):")
+    for phase in ("request", "compile", "frame", "total"):
+        values = [t[phase] for t in timings]
+        print(f"    {phase:8s} {statistics.median(values):6.0f}   {min(values):5.0f}-{max(values):5.0f}")
+
+
+if __name__ == "__main__":
+    main()
