@@ -7,6 +7,9 @@
 //   const visible = check.poll(now);   // later: [true, false, null, …] or null
 
 const MIN_INTERVAL_MS = 500;
+// An answer this late is given up on (a lost context, a driver that never answers),
+// so one lost check cannot stop all later ones.
+const GIVE_UP_MS = 5000;
 
 export class VisibilityCheck {
   private readonly queries: Array<WebGLQuery | null>;
@@ -66,8 +69,13 @@ export class VisibilityCheck {
   }
 
   /** Per cell: drew something, drew nothing, or null (not checked); null until answered. */
-  poll(_now: number): Array<boolean | null> | null {
+  poll(now: number): Array<boolean | null> | null {
     if (!this.pending) return null;
+    if (now - this.lastCheck > GIVE_UP_MS) {
+      this.pending = false;
+      this.unchecked = true;
+      return null;
+    }
     const gl = this.gl;
     for (let i = 0; i < this.queries.length; i++) {
       if (this.issued[i] && gl.getQueryParameter(this.queries[i]!, gl.QUERY_RESULT_AVAILABLE) !== true) return null;
