@@ -57,6 +57,10 @@ class EndpointSpec:
     status: int
     errors: tuple[int, ...]
     content_type: str | tuple[str, ...] = JSON_TYPE
+    operation_id: str = ""
+    # OpenAPI links from the success response: name -> (operationId, parameters, requestBody)
+    links: dict[str, tuple[str, dict, Any]] | None = None
+    owner_token: bool = False  # takes Authorization: Bearer <owner token>
 
 
 REGISTRY: list[EndpointSpec] = []
@@ -86,11 +90,15 @@ def endpoint(
     status: int = 200,
     errors: tuple[int, ...] = (),
     content_type: str | tuple[str, ...] = JSON_TYPE,
+    links: dict[str, tuple[str, dict, Any]] | None = None,
+    owner_token: bool = False,
 ) -> Callable:
-    spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type)
+    spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type,
+                        links=links, owner_token=owner_token)
     REGISTRY.append(spec)
 
     def decorate(view: Callable) -> Callable:
+        spec.operation_id = f"{blueprint.name}_{view.__name__}"
         @functools.wraps(view)
         def wrapper(**path):
             for name, value in path.items():
@@ -154,7 +162,7 @@ def openapi_document(prefix: str = "") -> dict:
     problem = {PROBLEM_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}}
     for spec in REGISTRY:
         path = prefix + _PATH_PARAM.sub(lambda m: "{" + m.group(2) + "}", spec.rule)
-        operation: dict[str, Any] = {"summary": spec.summary, "responses": {}}
+        operation: dict[str, Any] = {"operationId": spec.operation_id, "summary": spec.summary, "responses": {}}
         parameters = [
             {"name": m.group(2), "in": "path", "required": True, "schema": _PATH_SCHEMAS.get(m.group(1), {"type": "string"})}
             for m in _PATH_PARAM.finditer(spec.rule)
@@ -169,6 +177,10 @@ def openapi_document(prefix: str = "") -> dict:
                 parameters.append(
                     {"name": name, "in": "query", "required": name in query_schema.get("required", []), "schema": prop}
                 )
+        if spec.owner_token:
+            parameters.append({"name": "Authorization", "in": "header", "required": False,
+                               "description": "Bearer <owner_token>, as given when it was created",
+                               "schema": {"type": "string"}})
         if parameters:
             operation["parameters"] = parameters
         if spec.body is not None:
@@ -181,6 +193,11 @@ def openapi_document(prefix: str = "") -> dict:
         ok: dict[str, Any] = {"description": "OK"}
         if spec.status != 204:
             ok["content"] = {t: {"schema": schema} for t in types}
+        if spec.links:
+            ok["links"] = {
+                name: {"operationId": target, "parameters": params, **({"requestBody": body} if body is not None else {})}
+                for name, (target, params, body) in spec.links.items()
+            }
         operation["responses"][str(spec.status)] = ok
         for code in sorted(errors):
             operation["responses"][str(code)] = {"description": _ERROR_TITLES.get(code, "Error"), "content": problem}

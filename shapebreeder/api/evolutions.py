@@ -29,6 +29,16 @@ from .schemas import (
 
 bp = Blueprint("evolutions", __name__)
 
+_ID = "$response.body#/id"
+# What a client does next with an evolution it holds (OpenAPI links; schemathesis follows them).
+GOING_ON = {
+    "read": ("evolutions_read", {"evolution_id": _ID}, None),
+    "step": ("evolutions_step", {"evolution_id": _ID}, {"picks": ["$response.body#/shown/0/id"]}),
+    "seed": ("evolutions_add_seed", {"evolution_id": _ID}, None),
+    "history": ("evolutions_generation", {"evolution_id": _ID, "number": "$response.body#/generation"}, None),
+    "branch": ("evolutions_branch", {"evolution_id": _ID}, {"generation": "$response.body#/generation"}),
+}
+
 # A step costs about population x generations individual evaluations; past this a
 # request would hold a worker for minutes, so it is refused with a clear message.
 MAX_WORK_PER_REQUEST = 200_000
@@ -71,7 +81,7 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 
 
 @endpoint(bp, "POST", "/evolutions", "Start an evolution (generation 0, nine shown)",
-          body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,))
+          body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON)
 def create(body: CreateEvolutionIn):
     model_id = body.params.model_id or DEFAULT_MODEL_ID
     params = engine.Params.from_json(body.params.engine_json())
@@ -94,7 +104,7 @@ def read(evolution_id: str):
 
 
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/steps", "Breed the next generation(s) from the picks",
-          body=StepIn, response=EvolutionOut, errors=(404, 409))
+          body=StepIn, response=EvolutionOut, errors=(404, 409), links=GOING_ON)
 def step(evolution_id: str, body: StepIn):
     record = store.load(database(), evolution_id)
     if body.expected_version is not None and body.expected_version != record.version:
@@ -113,7 +123,7 @@ def step(evolution_id: str, body: StepIn):
 
 
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/seeds", "Put a perturbation or genome into the population",
-          body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409))
+          body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409), links=GOING_ON)
 def add_seed(evolution_id: str, body: SeedIn):
     record = store.load(database(), evolution_id)
     genome = _seed_genome(body.perturbation_id, body.genome)
@@ -132,7 +142,7 @@ def generation(evolution_id: str, number: int):
 
 
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/branches", "A new evolution going on from an earlier generation",
-          body=BranchIn, response=EvolutionOut, status=201, errors=(404,))
+          body=BranchIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON)
 def branch(evolution_id: str, body: BranchIn):
     source = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, body.generation)

@@ -50,7 +50,12 @@ def get_model(model_id: str):
 
 
 @endpoint(bp, "POST", "/models", "Share a model (three.js JSON); returns its owner token",
-          body=ModelIn, response=ModelCreated, status=201)
+          body=ModelIn, response=ModelCreated, status=201, links={
+              "read": ("models_get_model", {"model_id": "$response.body#/id"}, None),
+              "delete": ("models_delete_model", {"model_id": "$response.body#/id",
+                                                  "header.Authorization": "Bearer {$response.body#/owner_token}"}, None),
+              "evolve_on_it": ("evolutions_create", {}, {"params": {"model_id": "$response.body#/id"}}),
+          })
 def upload(body: ModelIn):
     mesh = parse_model(body.model)
     try:
@@ -63,7 +68,7 @@ def upload(body: ModelIn):
 
 
 @endpoint(bp, "DELETE", "/models/<token:model_id>", "Delete a model with its owner token (Authorization: Bearer)",
-          status=204, errors=(403, 404))
+          status=204, errors=(403, 404), owner_token=True)
 def delete_model(model_id: str):
     if not store.delete(database(), model_id, bearer_token()):
         raise Problem(403, "Forbidden", "only the owner token given when the model was shared can delete it")

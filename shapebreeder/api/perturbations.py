@@ -33,6 +33,16 @@ from .schemas import (
 
 bp = Blueprint("perturbations", __name__)
 
+_ID = {"perturbation_id": "$response.body#/id"}
+SAVED = {
+    "read": ("perturbations_read", _ID, None),
+    "shader": ("perturbations_shader", _ID, None),
+    "bake": ("perturbations_bake", _ID, None),
+    "thumbnail": ("perturbations_thumbnail", _ID, None),
+    "delete": ("perturbations_delete", {**_ID, "header.Authorization": "Bearer {$response.body#/owner_token}"}, None),
+    "seed_an_evolution": ("evolutions_create", {}, {"seed_perturbation_id": "$response.body#/id"}),
+}
+
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MAX_THUMBNAIL_BYTES = 512 * 1024
 SHADER_FILES = {"three": "perturbation.js", "glsl": "perturbation.vert", "godot": "perturbation.gdshader"}
@@ -77,7 +87,7 @@ def list_perturbations(query: PerturbationQuery):
 
 
 @endpoint(bp, "POST", "/perturbations", "Save a perturbation to the gallery; returns its owner token",
-          body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,))
+          body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,), links=SAVED)
 def create(body: PerturbationIn):
     genome = validate_genome(body.genome.as_json())
     thumbnail = _decode_thumbnail(body.thumbnail)
@@ -96,7 +106,7 @@ def read(perturbation_id: int):
 
 
 @endpoint(bp, "DELETE", "/perturbations/<id:perturbation_id>", "Delete with the owner token (Authorization: Bearer)",
-          status=204, errors=(403, 404))
+          status=204, errors=(403, 404), owner_token=True)
 def delete(perturbation_id: int):
     if not store.delete(database(), perturbation_id, bearer_token()):
         raise Problem(403, "Forbidden", "only the owner token given when it was saved can delete it")

@@ -235,6 +235,11 @@ class GenerationOut(BaseModel):
 
 
 class CreateEvolutionIn(Strict):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {}, {"params": {"population": 30, "seed": 1}},
+        {"params": {"mode": "axes", "population": 20}, "seed_genome": {"mode": "axes", "trees": ["y", 0.5, ["sin", "x"]]}},
+    ]})
+
     params: EvolutionParamsIn = Field(default_factory=EvolutionParamsIn, description="every field optional")
     seed_perturbation_id: DbId | None = Field(default=None, description="start seeded with this saved perturbation")
     seed_genome: GenomeIn | None = None

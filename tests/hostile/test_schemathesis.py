@@ -72,3 +72,43 @@ def test_enough_requests_were_made():
     for (method, path, status), count in sorted(REQUESTS.items()):
         print(f"  {method:6} {path:55} {status}  {count}")
     assert total >= MIN_REQUESTS, REQUESTS
+
+
+CHECKS = [not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance]
+STATEFUL_CALLS: Counter = Counter()
+
+
+# Workflows send valid requests only, so that each step builds on a real resource.
+workflow_schema = schemathesis.openapi.from_wsgi("/api/openapi.json", APP)
+workflow_schema.config.generation.update(modes=[GenerationMode.POSITIVE], deterministic=True)
+for phase in (workflow_schema.config.phases.examples, workflow_schema.config.phases.fuzzing,
+              workflow_schema.config.phases.stateful):
+    if hasattr(phase, "extra_data_sources"):
+        phase.extra_data_sources.responses = False
+
+
+class Workflows(workflow_schema.as_state_machine()):
+    """Follows the document's links: start → step → step → branch, save → delete with
+    the owner token, upload → evolve on it; every response checked as above."""
+
+    def validate_response(self, response, case, additional_checks=None, **kwargs):
+        STATEFUL_CALLS[(case.method, case.path, response.status_code)] += 1
+        case.validate_response(response, checks=CHECKS)
+
+
+TestWorkflows = Workflows.TestCase
+TestWorkflows.settings = settings(max_examples=30, stateful_step_count=10, derandomize=True, deadline=None,
+                                  database=None, suppress_health_check=list(HealthCheck))
+
+
+def test_workflows_reached_deep_into_the_api():
+    if not STATEFUL_CALLS:
+        pytest.skip("run with the workflows above")
+    deep = {(m, p) for m, p, status in STATEFUL_CALLS if status < 300 and "{" in p}
+    print(f"\nschemathesis workflows: {sum(STATEFUL_CALLS.values())} requests, "
+          f"{len(deep)} operations on an existing resource with a 2xx")
+    for (method, path, status), count in sorted(STATEFUL_CALLS.items()):
+        print(f"  {method:6} {path:55} {status}  {count}")
+    # Which links random valid bodies get through varies with the examples drawn;
+    # that some do is what shows the workflows reach past the front door.
+    assert len(deep) >= 3, deep
