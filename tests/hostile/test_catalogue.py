@@ -194,6 +194,7 @@ CASES = [
          json={"seed_genome": {"mode": "uniform", "trees": [["tan", "x"]]}}),
     # stepping
     Case("step: pick not in the nine", "POST", E + "/steps", 422, "pick", json={"picks": ["not-one-of-the-nine"]}),
+    Case("step: a pick from an earlier generation", "POST", E + "/steps", 422, "pick", json={"picks": ["{stale}"]}),
     Case("step: no picks", "POST", E + "/steps", 422, "picks", json={"picks": []}),
     Case("step: ten picks", "POST", E + "/steps", 422, "picks", json={"picks": ["{shown0}"] * 10}),
     Case("step: a pick 100 kB long", "POST", E + "/steps", 422, "picks", json={"picks": ["p" * 100_000]}),
@@ -452,7 +453,10 @@ def test_the_catalogue_is_large_and_covers_every_endpoint(world):
 def test_bad_request_is_a_named_problem_and_changes_nothing(world, case):
     app, client = world["app"], world["client"]
     current = client.get(f"/api/evolutions/{world['evolution']}").get_json()
-    values = {**world, "shown0": current["shown"][0]["id"]}
+    shown_now = {i["id"] for i in current["shown"]}
+    first = client.get(f"/api/evolutions/{world['evolution']}/generations/0").get_json()
+    stale = next(i["id"] for i in first["shown"] if i["id"] not in shown_now)  # shown once, not now
+    values = {**world, "shown0": current["shown"][0]["id"], "stale": stale}
     before = snapshot(app)
     started = time.monotonic()
     response = send(client, case, values)
