@@ -29,8 +29,11 @@ class IdConverter(IntegerConverter):
     """``<id:name>``: a database integer, 0..2**31-1 (larger ones are 404 in ``endpoint``).
 
     Not IntegerConverter(max=...): a value it refuses makes Werkzeug answer DELETE with
-    405 (the GET rule on the same path still counts as a match).
+    405 (the GET rule on the same path still counts as a match).  So the regex refuses
+    what int() could not read (Python reads at most 4300 digits) and the rest is 404.
     """
+
+    regex = r"\d{1,18}"
 
 
 class TokenConverter(BaseConverter):
