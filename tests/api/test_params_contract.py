@@ -19,7 +19,8 @@ from shapebreeder.evolution import InvalidParams, Params
 
 def test_same_fields_and_defaults():
     engine_fields = {f.name for f in dataclasses.fields(Params)}
-    assert set(EvolutionParamsIn.model_fields) == engine_fields
+    assert set(EvolutionParamsIn.model_fields) == engine_fields, \
+        "evolution/params.py changed: mirror its fields in api/schemas.py EvolutionParamsIn"
     defaults = Params()
     for name, field in EvolutionParamsIn.model_fields.items():
         if name in ("seed", "model_id"):  # drawn at random / the API's own default
