@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import and_, func, or_, select, text
+from sqlalchemy import func, literal, select, text, tuple_
 
 from .db import Database
 from .errors import NotFound
@@ -131,12 +131,11 @@ def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor
             raise BadCursor("cursor is not one this server gave out") from None
         if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**31:
             raise BadCursor("cursor is not one this server gave out")
-        if newest_first:
-            conditions.append(or_(Perturbation.created_at < created,
-                                  and_(Perturbation.created_at == created, Perturbation.id < ident)))
-        else:
-            conditions.append(or_(Perturbation.created_at > created,
-                                  and_(Perturbation.created_at == created, Perturbation.id > ident)))
+        # A row-value comparison, which both databases answer by seeking in the
+        # (created_at, id) index; the spelled-out OR form is scanned from the start.
+        position = tuple_(Perturbation.created_at, Perturbation.id)
+        after = tuple_(literal(created, Perturbation.created_at.type), literal(ident))
+        conditions.append(position < after if newest_first else position > after)
     order = ((Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first
              else (Perturbation.created_at, Perturbation.id))
     needle = q.strip().lower()

@@ -109,3 +109,32 @@ def test_migration_0002_carries_thumbnails_and_search_over(database_url):
     assert len(page.rows) == 1 and page.rows[0].has_thumbnail
     assert store.thumbnail(database, page.rows[0].id) == b"\x89PNG old"
     database.dispose()
+
+
+def test_pages_cross_ties_in_created_at(database_url):
+    from datetime import datetime, timezone
+
+    from sqlalchemy import insert
+
+    database = Database(database_url)
+    upgrade(database)
+    moments = [datetime(2026, 1, 1, tzinfo=timezone.utc), datetime(2026, 1, 2, tzinfo=timezone.utc)]
+    with database.engine.begin() as connection:
+        connection.execute(insert(Perturbation.__table__), [
+            {"name": f"tie {i}", "note": "", "genome": GENOME, "text": "x", "search_text": f"tie {i}",
+             "has_thumbnail": False, "owner_token_hash": "h", "created_at": moments[i % 2]} for i in range(9)])
+    for newest_first in (True, False):
+        with database.session() as session:
+            order = (Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first else \
+                (Perturbation.created_at, Perturbation.id)
+            expected = list(session.scalars(select(Perturbation.id).order_by(*order)))
+        for q in ("", "tie"):
+            seen, cursor = [], None
+            while True:
+                page = store.list_page(database, q, newest_first, 2, cursor)
+                seen += [row.id for row in page.rows]
+                if page.next is None:
+                    break
+                cursor = page.next
+            assert seen == expected, (newest_first, q)
+    database.dispose()
