@@ -1,0 +1,145 @@
+import { BoxGeometry, BufferAttribute, BufferGeometry, Group, Mesh, SphereGeometry, Vector3 } from 'three';
+import { describe, expect, it } from 'vitest';
+import { ModelFileError, WELD_TOLERANCE, formatOf, parseModel, preparedGeometry } from './loaders';
+import { modelJson, whyNotShareable } from './modelJson';
+import { MODEL_EXTENT, geometryFromJson } from './models';
+import { PROCEDURAL_MODELS, proceduralGeometry } from './procedural';
+
+function size(geometry: BufferGeometry): Vector3 {
+  geometry.computeBoundingBox();
+  return geometry.boundingBox!.getSize(new Vector3());
+}
+
+const TETRAHEDRON_OBJ = `# a tetrahedron with per-face normals
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+vn 0 0 -1
+vn 0 -1 0
+vn -1 0 0
+vn 1 1 1
+f 1//1 3//1 2//1
+f 1//2 2//2 4//2
+f 1//3 4//3 3//3
+f 2//4 3//4 4//4
+`;
+
+describe('formatOf', () => {
+  it('knows the formats by extension, in any case', () => {
+    expect(formatOf('a.GLB')).toBe('glb');
+    expect(formatOf('model.v2.obj')).toBe('obj');
+    expect(formatOf('three.json')).toBe('json');
+    expect(formatOf('notes.txt')).toBeNull();
+    expect(formatOf('no-extension')).toBeNull();
+  });
+});
+
+describe('preparedGeometry', () => {
+  it('welds split corners, keeps only position and normal, and normalises', async () => {
+    const geometry = preparedGeometry(await parseModel(TETRAHEDRON_OBJ, 'obj'));
+    // OBJLoader gives 12 corners (3 per face); welded, the tetrahedron has 4.
+    expect(geometry.getAttribute('position').count).toBe(4);
+    expect(geometry.getIndex()!.count).toBe(12);
+    expect(Object.keys(geometry.attributes).sort()).toEqual(['normal', 'position']);
+    expect(Math.max(...size(geometry).toArray())).toBeCloseTo(MODEL_EXTENT, 5);
+  });
+
+  it('merges meshes with their world transforms', () => {
+    const root = new Group();
+    const left = new Mesh(new BoxGeometry(1, 1, 1));
+    left.position.set(-4, 0, 0);
+    const right = new Mesh(new BoxGeometry(1, 1, 1));
+    right.position.set(4, 0, 0);
+    right.scale.setScalar(2);
+    const parent = new Group();
+    parent.rotation.z = Math.PI / 2;
+    parent.add(right);
+    root.add(left, parent);
+    const geometry = preparedGeometry(root);
+    // The left box spans x -4.5..-3.5; the right one, doubled and turned onto the y
+    // axis, x -1..1 and y 3..5: together 5.5 × 5.5 × 2.
+    const extent = size(geometry);
+    expect(extent.x / extent.y).toBeCloseTo(1, 5);
+    expect(extent.z / extent.x).toBeCloseTo(2 / 5.5, 5);
+    // Each box's 24 split corners weld into 8.
+    expect(geometry.getAttribute('position').count).toBe(16);
+  });
+
+  it('reads a bare STL-like triangle soup and a non-indexed geometry', () => {
+    const soup = new BoxGeometry(2, 1, 1).toNonIndexed();
+    soup.deleteAttribute('normal');
+    soup.deleteAttribute('uv');
+    expect(preparedGeometry(soup).getAttribute('position').count).toBe(8);
+  });
+
+  it('closes UV seams of a sphere within the weld tolerance', () => {
+    const sphere = new SphereGeometry(1, 16, 8);
+    const welded = preparedGeometry(sphere);
+    // 17 × 9 grid points; the seam column and the pole rows collapse.
+    expect(welded.getAttribute('position').count).toBe(16 * 7 + 2);
+    expect(WELD_TOLERANCE).toBeLessThan(1e-3);
+  });
+
+  it.each([
+    ['points only', () => new Group().add(new Mesh(new BufferGeometry()))],
+    ['a flat dot', () => new Mesh(dot())],
+  ])('refuses %s with a readable message', (_, make) => {
+    expect(() => preparedGeometry(make())).toThrow(ModelFileError);
+  });
+});
+
+function dot(): BufferGeometry {
+  const geometry = new BufferGeometry();
+  geometry.setAttribute('position', new BufferAttribute(new Float32Array(9), 3));
+  return geometry;
+}
+
+describe('parseModel', () => {
+  it('reads an ASCII STL, a PLY and both kinds of three.js JSON', async () => {
+    const stl = `solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n`;
+    expect(preparedGeometry(await parseModel(stl, 'stl')).getAttribute('position').count).toBe(3);
+    const ply = `ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 0 2\n3 0 1 2\n`;
+    expect(size(preparedGeometry(await parseModel(ply, 'ply'))).z).toBeCloseTo(MODEL_EXTENT, 5);
+    const box = new BoxGeometry(1, 2, 3);
+    expect(preparedGeometry(await parseModel(JSON.stringify(box.toJSON()), 'json')).getAttribute('position').count).toBe(8);
+    expect(preparedGeometry(await parseModel(JSON.stringify(new Mesh(box).toJSON()), 'json')).getAttribute('position').count).toBe(8);
+  });
+
+  it('explains JSON that is not a three.js model', async () => {
+    await expect(parseModel('{"hello": 1}', 'json')).rejects.toThrow(/not a three.js model/);
+    await expect(parseModel('{ nope', 'json')).rejects.toThrow(/not JSON/);
+  });
+});
+
+describe('procedural models', () => {
+  it.each(PROCEDURAL_MODELS.map((m) => m.id))('%s is welded and normalised', async (id) => {
+    const geometry = await proceduralGeometry(id);
+    expect(Math.max(...size(geometry).toArray())).toBeCloseTo(MODEL_EXTENT, 4);
+    expect(geometry.getAttribute('uv')).toBeUndefined();
+    expect(geometry.getAttribute('normal')).toBeDefined();
+  });
+});
+
+describe('modelJson', () => {
+  it('is Object format 4 that reads back to the same shape, rounded', () => {
+    const geometry = preparedGeometry(new SphereGeometry(1, 12, 6));
+    const { json, bytes } = modelJson(geometry);
+    expect((json['metadata'] as { type: string }).type).toBe('Object');
+    expect(bytes).toBe(JSON.stringify(json).length);
+    const back = geometryFromJson(json);
+    const a = geometry.getAttribute('position');
+    const b = back.getAttribute('position');
+    expect(b.count).toBe(a.count);
+    for (let i = 0; i < a.count; i++) expect(Math.abs(a.getY(i) - b.getY(i))).toBeLessThan(1e-4);
+    const text = JSON.stringify(json);
+    expect(text).not.toMatch(/\d\.\d{6,}/);
+  });
+
+  it('names the server’s vertex limit', () => {
+    const big = new BufferGeometry();
+    big.setAttribute('position', new BufferAttribute(new Float32Array(3 * 500_001), 3));
+    expect(whyNotShareable(big)).toMatch(/500,001 vertices; the server takes at most 500,000/);
+    expect(() => modelJson(big)).toThrow(/at most 500,000/);
+  });
+});

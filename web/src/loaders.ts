@@ -1,0 +1,323 @@
+// Model files a person loads: three.js JSON, glTF/GLB (Draco too), OBJ, STL and PLY,
+// parsed by three's own loaders and made into the one geometry the grid shows:
+// every mesh in world space (a skinned one in its rest pose), only positions, merged,
+// normalised (models.ts), welded so a displacement does not tear seams open, with
+// fresh normals.
+//
+//   const model = await loadModelFile(file, (progress) => show(progress));
+//   grid.setGeometry(model.geometry);
+import { BufferAttribute, BufferGeometry, BufferGeometryLoader, ObjectLoader, Vector3 } from 'three';
+import type { Mesh, Object3D } from 'three';
+import type { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
+import { mergeGeometries, mergeVertices } from 'three/addons/utils/BufferGeometryUtils.js';
+import { normaliseGeometry } from './models';
+
+/** The file types the file dialog offers. */
+export const MODEL_ACCEPT = '.glb,.gltf,.obj,.stl,.ply,.json';
+const FORMATS = ['glb', 'gltf', 'obj', 'stl', 'ply', 'json'] as const;
+export type ModelFormat = (typeof FORMATS)[number];
+
+/** Read no file larger than this (the browser holds it, then its geometry, in memory). */
+export const MAX_FILE_BYTES = 512 * 1024 * 1024;
+/** Show no model with more vertices than this after welding: nine copies would crawl. */
+export const MAX_VERTICES = 2_000_000;
+/**
+ * Vertices closer than this (in normalised units, extent 10) become one: welds the
+ * seams of UV and normal splits without merging real detail.
+ */
+export const WELD_TOLERANCE = 1e-4;
+/** A glTF that takes longer than this to decode is given up on (a Draco worker can hang). */
+const PARSE_TIMEOUT_MS = 120_000;
+
+/** A model file that cannot be shown; the message says why, for a person. */
+export class ModelFileError extends Error {
+  override name = 'ModelFileError';
+}
+
+export interface LoadedModel {
+  name: string;
+  format: ModelFormat;
+  geometry: BufferGeometry;
+  vertices: number;
+  triangles: number;
+}
+
+/** Where reading a file has got to: a fraction of the bytes, or null when unknown. */
+export interface LoadProgress {
+  phase: 'reading' | 'parsing';
+  fraction: number | null;
+}
+
+/** The format of a file by its name, or null when this page does not read it. */
+export function formatOf(fileName: string): ModelFormat | null {
+  const extension = /\.([A-Za-z0-9]+)$/.exec(fileName)?.[1]?.toLowerCase() ?? '';
+  return (FORMATS as readonly string[]).includes(extension) ? (extension as ModelFormat) : null;
+}
+
+/** Read, parse and prepare `file`; throws ModelFileError with a readable message. */
+export async function loadModelFile(
+  file: File,
+  onProgress: (progress: LoadProgress) => void = () => undefined,
+): Promise<LoadedModel> {
+  const format = formatOf(file.name);
+  if (format === null) {
+    throw new ModelFileError(`“${file.name}” is not a model this page reads: use .glb, .gltf, .obj, .stl, .ply or three.js .json.`);
+  }
+  if (file.size === 0) throw new ModelFileError(`“${file.name}” is empty.`);
+  if (file.size > MAX_FILE_BYTES) {
+    throw new ModelFileError(`“${file.name}” is ${megabytes(file.size)}; this page reads models up to ${megabytes(MAX_FILE_BYTES)}.`);
+  }
+  const data = await readFile(file, format === 'obj' || format === 'json' ? 'text' : 'arraybuffer', (fraction) =>
+    onProgress({ phase: 'reading', fraction }),
+  );
+  onProgress({ phase: 'parsing', fraction: null });
+  try {
+    const geometry = preparedGeometry(await parseModel(data, format));
+    return { name: file.name, format, geometry, ...countsOf(geometry) };
+  } catch (error) {
+    if (error instanceof ModelFileError) throw new ModelFileError(`“${file.name}”: ${error.message}`);
+    throw new ModelFileError(`“${file.name}” is not a readable ${format.toUpperCase()} file: ${messageOf(error)}`);
+  }
+}
+
+/** The file's bytes (or text), reporting progress as it is read. */
+export function readFile(
+  file: Blob,
+  as: 'text' | 'arraybuffer',
+  onProgress: (fraction: number | null) => void = () => undefined,
+): Promise<string | ArrayBuffer> {
+  return new Promise((resolve, reject) => {
+    const reader = new FileReader();
+    reader.onprogress = (event) => onProgress(event.lengthComputable ? event.loaded / event.total : null);
+    reader.onerror = () => reject(new ModelFileError(`The file could not be read: ${reader.error?.message ?? 'unknown error'}`));
+    reader.onload = () => resolve(reader.result as string | ArrayBuffer);
+    if (as === 'text') reader.readAsText(file);
+    else reader.readAsArrayBuffer(file);
+  });
+}
+
+/** Parse a model's data with three's loader for `format`: an object tree or a bare geometry. */
+export async function parseModel(data: string | ArrayBuffer, format: ModelFormat): Promise<Object3D | BufferGeometry> {
+  switch (format) {
+    case 'json':
+      return parseThreeJson(typeof data === 'string' ? data : new TextDecoder().decode(data));
+    case 'obj': {
+      const { OBJLoader } = await import('three/addons/loaders/OBJLoader.js');
+      return new OBJLoader().parse(typeof data === 'string' ? data : new TextDecoder().decode(data));
+    }
+    case 'stl': {
+      const { STLLoader } = await import('three/addons/loaders/STLLoader.js');
+      return new STLLoader().parse(data);
+    }
+    case 'ply': {
+      const { PLYLoader } = await import('three/addons/loaders/PLYLoader.js');
+      return new PLYLoader().parse(data);
+    }
+    case 'glb':
+    case 'gltf':
+      return parseGltf(data);
+  }
+}
+
+/** three.js JSON: Object format 4 (ObjectLoader) or one BufferGeometry (BufferGeometryLoader). */
+function parseThreeJson(text: string): Promise<Object3D | BufferGeometry> | BufferGeometry {
+  let json: unknown;
+  try {
+    json = JSON.parse(text);
+  } catch (error) {
+    throw new ModelFileError(`this is not JSON (${messageOf(error)}).`);
+  }
+  if (!isObject(json)) throw new ModelFileError('this JSON is not a three.js model.');
+  const metadata = isObject(json['metadata']) ? json['metadata'] : {};
+  if (isObject(json['asset']) && 'version' in json['asset']) return parseGltf(text);
+  if (isObject(json['data']) && !('object' in json)) return new BufferGeometryLoader().parse(json);
+  // One geometry by its parameters (e.g. BoxGeometry.toJSON()), which ObjectLoader builds.
+  if (metadata['type'] === 'BufferGeometry' && typeof json['type'] === 'string') {
+    const uuid = typeof json['uuid'] === 'string' ? json['uuid'] : 'geometry';
+    let built: BufferGeometry | undefined;
+    try {
+      built = new ObjectLoader().parseGeometries([{ ...json, uuid }])[uuid];
+    } catch {
+      built = undefined;
+    }
+    if (built !== undefined) return built;
+  }
+  if (isObject(json['object'])) return new ObjectLoader().parseAsync(json);
+  throw new ModelFileError(
+    'this JSON is not a three.js model: expected Object format 4 (with “object”, e.g. from Mesh.toJSON()) or a BufferGeometry (with “data”).',
+  );
+}
+
+let draco: DRACOLoader | null = null;
+
+async function parseGltf(data: string | ArrayBuffer): Promise<Object3D> {
+  const [{ GLTFLoader }, dracoModule] = await Promise.all([
+    import('three/addons/loaders/GLTFLoader.js'),
+    import('three/addons/loaders/DRACOLoader.js'),
+  ]);
+  // One Draco decoder for the page. Its files are built into our assets (DRACOLoader
+  // names them with `new URL(..., import.meta.url)`, which Vite copies), so they
+  // come from this origin under the page's CSP.
+  if (draco === null) {
+    draco = new dracoModule.DRACOLoader();
+    // Under a CSP without 'wasm-unsafe-eval' the WebAssembly decoder cannot start (and
+    // its worker never answers): use the decoder compiled to plain JavaScript instead.
+    if (!webAssemblyAllowed()) (draco as unknown as { decoderConfig: { type?: string } }).decoderConfig.type = 'js';
+  }
+  const loader = new GLTFLoader();
+  loader.setDRACOLoader(draco);
+  let gltf;
+  try {
+    gltf = await withTimeout(loader.parseAsync(data, ''), PARSE_TIMEOUT_MS);
+  } catch (error) {
+    const message = messageOf(error);
+    if (/fetch for|responded with|Failed to fetch/i.test(message)) {
+      throw new ModelFileError(`it refers to other files (${message}); load a .glb, or a .gltf with its buffers embedded.`);
+    }
+    throw error;
+  }
+  const scene = gltf.scene ?? gltf.scenes[0];
+  if (scene === undefined) throw new ModelFileError('the glTF file has no scene.');
+  return scene;
+}
+
+/** Whether this page may compile WebAssembly (its CSP may forbid it). */
+export function webAssemblyAllowed(): boolean {
+  try {
+    // The smallest module: the magic number and version 1.
+    new WebAssembly.Module(new Uint8Array([0, 97, 115, 109, 1, 0, 0, 0]));
+    return true;
+  } catch {
+    return false;
+  }
+}
+
+function withTimeout<T>(promise: Promise<T>, ms: number): Promise<T> {
+  return new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new ModelFileError(`reading it took more than ${ms / 1000} s; is it damaged?`)), ms);
+    promise.then(
+      (value) => {
+        clearTimeout(timer);
+        resolve(value);
+      },
+      (error: unknown) => {
+        clearTimeout(timer);
+        reject(error instanceof Error ? error : new Error(String(error)));
+      },
+    );
+  });
+}
+
+/**
+ * One indexed geometry of every mesh under `root` (or `root` itself): positions only,
+ * in world space, merged, normalised, welded, with vertex normals. Throws
+ * ModelFileError when there is nothing to show.
+ */
+export function preparedGeometry(root: Object3D | BufferGeometry): BufferGeometry {
+  const parts = (root as BufferGeometry).isBufferGeometry ? [positionsOnly(root as BufferGeometry)] : meshParts(root as Object3D);
+  if (parts.length === 0) throw new ModelFileError('it has no mesh with triangles (only points or lines?).');
+  const merged = parts.length === 1 ? (parts[0] as BufferGeometry) : mergeGeometries(parts, false);
+  if (merged === null) throw new ModelFileError('its meshes could not be merged.');
+  if (parts.length > 1) for (const part of parts) part.dispose();
+  const position = merged.getAttribute('position');
+  for (let i = 0; i < position.array.length; i++) {
+    if (!Number.isFinite(position.array[i])) throw new ModelFileError('it has a vertex that is not a finite number.');
+  }
+  try {
+    normaliseGeometry(merged);
+  } catch (error) {
+    throw new ModelFileError(`${messageOf(error).replace(/^The model/, 'it')}.`);
+  }
+  const welded = mergeVertices(merged, WELD_TOLERANCE);
+  merged.dispose();
+  if (!hasArea(welded)) throw new ModelFileError('its triangles have no area (every one is a line or a point).');
+  if (welded.getAttribute('position').count > MAX_VERTICES) {
+    throw new ModelFileError(`it has ${welded.getAttribute('position').count.toLocaleString('en')} vertices; this page shows at most ${MAX_VERTICES.toLocaleString('en')}.`);
+  }
+  welded.computeVertexNormals();
+  welded.computeBoundingBox();
+  welded.computeBoundingSphere();
+  return welded;
+}
+
+/** Each mesh's triangles under `root`, as positions-only indexed geometries in world space. */
+function meshParts(root: Object3D): BufferGeometry[] {
+  root.updateMatrixWorld(true);
+  const parts: BufferGeometry[] = [];
+  root.traverse((object) => {
+    // Points and lines have no surface to displace; SkinnedMesh is a Mesh, and its
+    // positions are the rest pose.
+    if (!(object as Mesh).isMesh) return;
+    const mesh = object as Mesh;
+    const part = positionsOnly(mesh.geometry);
+    if (part.getAttribute('position').count === 0 || (part.index?.count ?? 0) === 0) return;
+    part.applyMatrix4(mesh.matrixWorld);
+    parts.push(part);
+  });
+  return parts;
+}
+
+/**
+ * A copy of `geometry` with only a Float32 position (from interleaved or quantised
+ * data too) and an index of whole triangles.
+ */
+function positionsOnly(geometry: BufferGeometry): BufferGeometry {
+  const source = geometry.getAttribute('position');
+  const part = new BufferGeometry();
+  if (source === undefined) {
+    part.setAttribute('position', new BufferAttribute(new Float32Array(0), 3));
+    part.setIndex([]);
+    return part;
+  }
+  const count = source.count;
+  const positions = new Float32Array(count * 3);
+  for (let i = 0; i < count; i++) {
+    positions[3 * i] = source.getX(i);
+    positions[3 * i + 1] = source.getY(i);
+    positions[3 * i + 2] = source.getZ(i);
+  }
+  part.setAttribute('position', new BufferAttribute(positions, 3));
+  const index = geometry.getIndex();
+  const total = index !== null ? index.count : count;
+  const triangles = total - (total % 3);
+  const indices = count > 65535 ? new Uint32Array(triangles) : new Uint16Array(triangles);
+  for (let i = 0; i < triangles; i++) indices[i] = index !== null ? index.getX(i) : i;
+  part.setIndex(new BufferAttribute(indices, 1));
+  return part;
+}
+
+/** Whether any triangle of an indexed geometry has an area. */
+function hasArea(geometry: BufferGeometry): boolean {
+  const position = geometry.getAttribute('position');
+  const index = geometry.getIndex();
+  if (index === null) return false;
+  const a = new Vector3();
+  const b = new Vector3();
+  const c = new Vector3();
+  for (let i = 0; i + 2 < index.count; i += 3) {
+    a.fromBufferAttribute(position, index.getX(i));
+    b.fromBufferAttribute(position, index.getX(i + 1)).sub(a);
+    c.fromBufferAttribute(position, index.getX(i + 2)).sub(a);
+    // Normalised units (extent 10): a triangle of 1e-12 square units is nothing.
+    if (b.cross(c).lengthSq() > 1e-24) return true;
+  }
+  return false;
+}
+
+export function countsOf(geometry: BufferGeometry): { vertices: number; triangles: number } {
+  const vertices = geometry.getAttribute('position').count;
+  const index = geometry.getIndex();
+  return { vertices, triangles: Math.floor((index !== null ? index.count : vertices) / 3) };
+}
+
+function megabytes(bytes: number): string {
+  return `${(bytes / (1024 * 1024)).toFixed(bytes < 10 * 1024 * 1024 ? 1 : 0)} MB`;
+}
+
+function isObject(value: unknown): value is Record<string, unknown> {
+  return typeof value === 'object' && value !== null && !Array.isArray(value);
+}
+
+function messageOf(error: unknown): string {
+  return error instanceof Error ? error.message : String(error);
+}
