@@ -11,10 +11,10 @@ import { AnimationClock, SPEED_MAX, SPEED_MIN } from './clock';
 import { Grid } from './grid';
 import type { GridInfo } from './grid';
 import type { Rect } from './layout';
-import { geometryFromJson } from './models';
 import { evolutionHash, parseEvolutionHash } from './route';
 import { StepTimer } from './timing';
 import type { StepTiming } from './timing';
+import { Collection } from './ui/collection';
 import { HelpDialog } from './ui/help';
 import { Panel } from './ui/panel';
 import { bindCanvasPointer } from './ui/pointer';
@@ -23,7 +23,6 @@ import type { Command } from './ui/shortcuts';
 import { StartDialog } from './ui/startDialog';
 import { StatusBanner } from './ui/status';
 
-const DEFAULT_MODEL = 'human';
 const AMPLITUDE_MAX = 3;
 const INFO_NOTICE_MS = 6000;
 // The panel's time slider and readouts follow the clock this often, not every frame.
@@ -75,7 +74,6 @@ try {
 }
 
 const timer = new StepTimer();
-let loadedModelId: string | null = null;
 const breeding = new Breeding(api, { prepare: showModel, memory: sessionPicks(), timer });
 const clock = new AnimationClock(performance.now());
 let amplitude = 1;
@@ -134,13 +132,24 @@ const panel = new Panel({
   help: () => help.toggle(),
 });
 const startDialog = new StartDialog(async (params) => {
-  if (await breeding.start(params)) return null;
+  // A new evolution runs on the model on show when the server has it.
+  if (await breeding.start({ ...collection.evolutionParams(), ...params })) return null;
   const problem = breeding.state.notice?.text ?? 'The evolution could not be started.';
   breeding.dismissNotice();
   return problem;
 });
 startDialog.bindEscape();
 const help = new HelpDialog();
+// Save, Gallery, Export, Models: their buttons go in the panel's slots.
+const collection = new Collection({
+  api,
+  grid,
+  breeding,
+  status,
+  time: () => clock.time(performance.now()),
+  amplitude: () => amplitude,
+  redraw: () => (dirty = true),
+});
 const gridButton = byId('grid-button');
 gridButton.addEventListener('click', () => setSolo(null));
 
@@ -212,7 +221,7 @@ function showNotice(state: BreedingState): void {
 }
 
 function onKey(event: KeyboardEvent): void {
-  if (startDialog.isOpen) return;
+  if (startDialog.isOpen || collection.isOpen) return;
   if (help.isOpen) {
     if (event.key === '?') {
       event.preventDefault();
@@ -291,6 +300,15 @@ function run(command: Command, cell = 0): void {
       return rig.zoom(1 / KEY_ZOOM_FACTOR);
     case 'resetView':
       return rig.reset();
+    case 'save':
+    case 'exportShader':
+    case 'downloadMesh':
+    case 'gallery':
+    case 'loadPerturbation':
+    case 'models':
+    case 'loadModel':
+    case 'shareModel':
+      return collection.run(command);
   }
 }
 
@@ -347,19 +365,9 @@ function frame(now: number): void {
   requestAnimationFrame(frame);
 }
 
-async function showModel(evolution: Evolution): Promise<void> {
-  const id = modelIdOf(evolution);
-  if (id === loadedModelId) return;
-  const model = await api.getModel(id);
-  grid.setGeometry(geometryFromJson(model.model));
-  loadedModelId = id;
-}
-
-function modelIdOf(evolution: Evolution): string {
-  for (const id of [evolution.model_id, evolution.params['model_id']]) {
-    if (typeof id === 'string' && id !== '') return id;
-  }
-  return DEFAULT_MODEL;
+/** The evolution's model, unless the person chose another (ui/collection.ts, modelStage.ts). */
+function showModel(evolution: Evolution): Promise<void> {
+  return collection.models.prepare(evolution);
 }
 
 /** Picks kept per tab in sessionStorage, so a reload keeps them. */

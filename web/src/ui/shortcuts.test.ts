@@ -60,7 +60,8 @@ describe('SHORTCUTS', () => {
     const listed = new Set(SHORTCUTS.flatMap((s) => s.commands));
     const all: Command[] = ['pick', 'solo', 'next', 'step', 'back', 'forward', 'start', 'playPause', 'timeBack',
       'timeForward', 'slower', 'faster', 'amplitudeDown', 'amplitudeUp', 'orbitLeft', 'orbitRight', 'orbitUp',
-      'orbitDown', 'zoomIn', 'zoomOut', 'resetView', 'grid', 'help'];
+      'orbitDown', 'zoomIn', 'zoomOut', 'resetView', 'grid', 'help', 'save', 'exportShader', 'downloadMesh', 'gallery',
+      'loadPerturbation', 'models', 'loadModel', 'shareModel'];
     expect(all.filter((c) => !listed.has(c))).toEqual([]);
   });
 });

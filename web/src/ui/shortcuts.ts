@@ -24,7 +24,16 @@ export type Command =
   | 'zoomOut'
   | 'resetView'
   | 'grid'
-  | 'help';
+  | 'help'
+  // The gallery and models (ui/collection.ts).
+  | 'save'
+  | 'exportShader'
+  | 'downloadMesh'
+  | 'gallery'
+  | 'loadPerturbation'
+  | 'models'
+  | 'loadModel'
+  | 'shareModel';
 
 export interface Shortcut {
   /** The commands this row of the help is about. */
@@ -35,7 +44,7 @@ export interface Shortcut {
    */
   keys: string[];
   does: string;
-  group: 'Breeding' | 'Animation' | 'View';
+  group: 'Breeding' | 'Animation' | 'View' | 'Gallery and models';
 }
 
 /** What the help overlay lists; matchShortcut below is what the keys do (a test ties them). */
@@ -61,6 +70,14 @@ export const SHORTCUTS: Shortcut[] = [
   { commands: ['solo'], keys: ['Shift', ' + ', '1', ' – ', '9'], does: 'See that cell alone, large', group: 'View' },
   { commands: ['grid'], keys: ['Esc'], does: 'Back to all nine', group: 'View' },
   { commands: ['help'], keys: ['?'], does: 'This help', group: 'View' },
+  { commands: ['save'], keys: ['K'], does: 'Save the picked shape to the gallery', group: 'Gallery and models' },
+  { commands: ['exportShader'], keys: ['E'], does: 'Export its shader (three.js, GLSL, Godot) or mesh', group: 'Gallery and models' },
+  { commands: ['downloadMesh'], keys: ['X'], does: 'Download its mesh, baked now, as GLB', group: 'Gallery and models' },
+  { commands: ['gallery'], keys: ['G'], does: 'The gallery: search, preview, seed, delete yours', group: 'Gallery and models' },
+  { commands: ['loadPerturbation'], keys: ['L'], does: 'Load a perturbation .json into the evolution', group: 'Gallery and models' },
+  { commands: ['models'], keys: ['M'], does: 'Pick a model: samples, shared, built in', group: 'Gallery and models' },
+  { commands: ['loadModel'], keys: ['O'], does: 'Load a model file (GLB, glTF, OBJ, STL, PLY, JSON)', group: 'Gallery and models' },
+  { commands: ['shareModel'], keys: ['U'], does: 'Share the model on show', group: 'Gallery and models' },
 ];
 
 const BY_KEY: Record<string, Command> = {
@@ -91,6 +108,14 @@ const BY_KEY: Record<string, Command> = {
   r: 'resetView',
   Escape: 'grid',
   '?': 'help',
+  k: 'save',
+  e: 'exportShader',
+  x: 'downloadMesh',
+  g: 'gallery',
+  l: 'loadPerturbation',
+  m: 'models',
+  o: 'loadModel',
+  u: 'shareModel',
 };
 
 /** The parts of a KeyboardEvent that choose a command. */

@@ -1,0 +1,452 @@
+// What a person keeps and brings: Save (to the public gallery), the Gallery, Export
+// (shader and baked mesh), Load perturbation, and the models (modelChoice.ts). It
+// puts its buttons in the panel's slots (index.html #slots) and builds its dialogs
+// itself; main.ts hands it the page's parts and passes it its keyboard commands.
+//
+//   const collection = new Collection({ api, grid, breeding, status, time, amplitude, redraw });
+//   new Breeding(api, { prepare: (evolution) => collection.models.prepare(evolution) });
+//   collection.run('gallery');
+import './collection.css';
+import { PerspectiveCamera } from 'three';
+import { ApiError } from '../api';
+import type { ApiClient, Evolution, Genome, Individual, Perturbation } from '../api';
+import type { Breeding } from '../breeding';
+import type { Grid } from '../grid';
+import { ModelStage } from '../modelStage';
+import { OffscreenView } from '../offscreen';
+import { Ownership, genomeAs, genomeKey } from '../ownership';
+import { button, download, fileInput, fileStem } from './dom';
+import { ExportDialog } from './exportDialog';
+import type { ExportSubject } from './exportDialog';
+import { Gallery } from './gallery';
+import { ModelChoice } from './modelChoice';
+import { SaveDialog } from './saveDialog';
+import type { StatusBanner } from './status';
+
+export type CollectionCommand =
+  | 'save'
+  | 'exportShader'
+  | 'downloadMesh'
+  | 'gallery'
+  | 'loadPerturbation'
+  | 'models'
+  | 'loadModel'
+  | 'shareModel';
+
+export const THUMBNAIL_SIZE = 256;
+const NOTICE_MS = 6000;
+
+export interface CollectionHost {
+  api: ApiClient;
+  grid: Grid;
+  breeding: Breeding;
+  status: StatusBanner;
+  /** The animation's time now. */
+  time(): number;
+  /** The amplitude on show. */
+  amplitude(): number;
+  /** Draw a frame soon: the model or the nine changed. */
+  redraw(): void;
+}
+
+/** What browser tests read (window.__shapebreederCollection). */
+export interface CollectionHooks {
+  model(): { kind: string; name: string; vertices: number; id: string | null } | null;
+  /** The data: URL of the last thumbnail sent with a save. */
+  lastThumbnail: string | null;
+}
+
+declare global {
+  interface Window {
+    __shapebreederCollection: CollectionHooks;
+  }
+}
+
+/** The perturbation file Download writes and Load perturbation reads. */
+export interface PerturbationFile {
+  name: string;
+  genome: Genome;
+  text: string;
+}
+
+export class Collection {
+  readonly models: ModelStage;
+  private readonly ownership = new Ownership();
+  private readonly offscreen: OffscreenView;
+  private readonly saveDialog = new SaveDialog();
+  private readonly gallery: Gallery;
+  private readonly exportDialog: ExportDialog;
+  private readonly modelChoice: ModelChoice;
+  private readonly perturbationInput: HTMLInputElement;
+  private readonly buttons: Record<'save' | 'export', HTMLButtonElement>;
+  private readonly perturbationNames = new Map<number, string>();
+  private readonly glslCache = new Map<number, Promise<string>>();
+  private readonly hooks: CollectionHooks;
+
+  constructor(private readonly host: CollectionHost) {
+    const { api, grid } = host;
+    this.modelChoice = new ModelChoice({
+      api,
+      breeding: host.breeding,
+      status: host.status,
+      ownership: this.ownership,
+      show: (geometry) => {
+        grid.setGeometry(geometry);
+        host.redraw();
+      },
+      loadPerturbation: (file) => this.loadPerturbation(file),
+    });
+    this.models = this.modelChoice.stage;
+    this.offscreen = new OffscreenView(grid.renderer, grid.uniforms);
+    this.gallery = new Gallery({
+      list: async (query) => {
+        const page = await api.listPerturbations(query);
+        for (const item of page.items) this.perturbationNames.set(item.id, item.name);
+        return page;
+      },
+      owns: (item) => this.ownership.perturbationToken(item.id) !== null,
+      modelName: (id) => this.modelChoice.modelName(id),
+      glslOf: (item) => this.glslOf(item),
+      draw: (canvas, glsl, pose) => {
+        const model = this.models.current;
+        if (model === null) return;
+        grid.uniforms.sbTime.value = host.time();
+        this.offscreen.draw(canvas, model.geometry, glsl, pose);
+      },
+      time: () => host.time(),
+      pose: () => this.previewPose(),
+      seed: (item) => this.seed(item),
+      startFrom: (item) => this.startFrom(item),
+      remove: (item) => this.removePerturbation(item),
+      downloadMesh: (item, format) => this.downloadMesh(item.id, format),
+      whyNoMesh: () => this.whyNoMesh(),
+      download: (item) => this.downloadPerturbation(item),
+      exportShader: (item) => this.exportDialog.open({ id: item.id, name: item.name, text: item.text }),
+      loadPerturbation: () => this.perturbationInput.click(),
+    });
+    this.exportDialog = new ExportDialog({
+      shader: (id, target) => api.perturbationShader(id, target),
+      downloadMesh: (id, format) => this.downloadMesh(id, format),
+      whyNoMesh: () => this.whyNoMesh(),
+      saveFirst: () => {
+        this.exportDialog.close();
+        this.openSave((saved) => this.exportDialog.open({ id: saved.id, name: saved.name, text: saved.text }));
+      },
+    });
+    this.perturbationInput = fileInput('.json,application/json', 'Perturbation file', (file) => void this.loadPerturbation(file));
+    this.perturbationInput.id = 'perturbation-file';
+    document.body.append(this.perturbationInput);
+
+    this.buttons = {
+      save: button('Save…', () => this.run('save'), { attrs: { id: 'save', 'aria-keyshortcuts': 'K' } }),
+      export: button('Export…', () => this.run('exportShader'), { attrs: { id: 'export', 'aria-keyshortcuts': 'E' } }),
+    };
+    this.fillSlots();
+    host.breeding.store.subscribe((state, previous) => {
+      if (state.picks !== previous.picks || state.shown !== previous.shown || state.busy !== previous.busy) this.refreshButtons();
+    });
+    this.refreshButtons();
+
+    this.hooks = {
+      model: () => {
+        const model = this.models.current;
+        if (model === null) return null;
+        const source = model.source;
+        return { kind: source.kind, name: source.name, vertices: model.vertices, id: 'id' in source ? source.id : null };
+      },
+      lastThumbnail: null,
+    };
+    window.__shapebreederCollection = this.hooks;
+  }
+
+  /** True while one of its dialogs is open (the page's shortcuts then rest). */
+  get isOpen(): boolean {
+    return this.saveDialog.isOpen || this.gallery.isOpen || this.exportDialog.isOpen || this.modelChoice.isOpen;
+  }
+
+  /** New evolutions start on the model on show when it is on the server. */
+  evolutionParams(): Record<string, unknown> {
+    const model = this.modelChoice.serverModelId();
+    return model === null ? {} : { model_id: model };
+  }
+
+  run(command: CollectionCommand): void {
+    switch (command) {
+      case 'save':
+        return this.openSave();
+      case 'exportShader':
+        return this.openExport();
+      case 'downloadMesh':
+        return void this.downloadPickedMesh();
+      case 'gallery':
+        return this.gallery.open();
+      case 'loadPerturbation':
+        return this.perturbationInput.click();
+      case 'models':
+      case 'shareModel':
+        return this.modelChoice.openPicker();
+      case 'loadModel':
+        return this.modelChoice.openFile();
+    }
+  }
+
+  // --- the panel ---------------------------------------------------------------------
+
+  private fillSlots(): void {
+    const slot = (name: string) => document.querySelector<HTMLElement>(`#slots [data-slot="${name}"]`);
+    const gallery = button('Gallery', () => this.run('gallery'), {
+      attrs: { id: 'gallery', 'aria-keyshortcuts': 'G', title: 'Saved perturbations: search, preview, seed, export (G)' },
+    });
+    const loadPerturbation = button('Load perturbation…', () => this.run('loadPerturbation'), {
+      attrs: { id: 'load-perturbation', 'aria-keyshortcuts': 'L', title: 'Seed the evolution with a perturbation .json file (L)' },
+    });
+    slot('save')?.replaceChildren(this.buttons.save, this.buttons.export);
+    slot('load-model')?.replaceChildren(this.modelChoice.line, ...this.modelChoice.buttons);
+    loadPerturbation.classList.add('quiet', 'wide');
+    gallery.classList.add('wide');
+    slot('gallery')?.replaceChildren(gallery, loadPerturbation);
+    document.getElementById('slots')?.classList.add('collection-slots');
+  }
+
+  private refreshButtons(): void {
+    const why = this.whyNoPick();
+    const busy = this.host.breeding.state.busy !== null;
+    this.buttons.save.disabled = why !== null || busy;
+    this.buttons.save.title = why ?? 'Save the picked shape to the public gallery (K)';
+    this.buttons.export.disabled = why !== null || busy;
+    this.buttons.export.title = why ?? 'Its shader (three.js, GLSL, Godot) and its mesh (GLB, OBJ) (E; X downloads the GLB)';
+  }
+
+  // --- save and export -------------------------------------------------------------
+
+  /** The one picked individual, or null. */
+  private picked(): Individual | null {
+    const { picks, shown } = this.host.breeding.state;
+    if (picks.length !== 1) return null;
+    return shown.find((individual) => String(individual.id) === picks[0]) ?? null;
+  }
+
+  private whyNoPick(): string | null {
+    const { evolution, picks } = this.host.breeding.state;
+    if (evolution === null) return 'Start an evolution first.';
+    if (picks.length === 0) return 'Pick the shape first: click it or press its number (1–9).';
+    if (picks.length > 1) return `${picks.length} shapes are picked: pick just one to save or export it.`;
+    return null;
+  }
+
+  private openSave(after?: (saved: Perturbation) => void): void {
+    const individual = this.picked();
+    const model = this.models.current;
+    if (individual === null || model === null) {
+      this.host.status.info(this.whyNoPick() ?? 'Nothing to save yet.', { fadeAfterMs: NOTICE_MS });
+      return;
+    }
+    this.host.grid.uniforms.sbTime.value = this.host.time();
+    const thumbnail = this.offscreen.snapshot(model.geometry, individual.glsl, this.host.grid.rig.master, THUMBNAIL_SIZE);
+    this.host.redraw();
+    const parentId = this.ownership.seedOf(individual.genome);
+    const parent = parentId === null ? null : { id: parentId, name: this.perturbationNames.get(parentId) ?? null };
+    this.saveDialog.open({ individual, thumbnail, modelName: model.source.name, parent }, async (name, note) => {
+      const body = { name, note, genome: individual.genome, model_id: this.modelChoice.serverModelId(), parent_id: parentId, thumbnail };
+      let saved;
+      try {
+        saved = await this.host.api.savePerturbation(body);
+      } catch (error) {
+        // The parent may have been deleted since it was seeded: save without the lineage.
+        if (!(error instanceof ApiError && error.status === 404 && parentId !== null)) return messageOf(error);
+        try {
+          saved = await this.host.api.savePerturbation({ ...body, parent_id: null });
+        } catch (again) {
+          return messageOf(again);
+        }
+      }
+      this.hooks.lastThumbnail = thumbnail;
+      this.ownership.ownPerturbation(saved.id, saved.owner_token);
+      this.ownership.noteSaved(individual.genome, saved.id);
+      this.perturbationNames.set(saved.id, saved.name);
+      this.host.status.info(`Saved “${saved.name}” to the gallery (G shows it).`, { fadeAfterMs: NOTICE_MS });
+      after?.(saved);
+      return null;
+    });
+  }
+
+  private openExport(): void {
+    const individual = this.picked();
+    if (individual === null) {
+      this.host.status.info(this.whyNoPick() ?? 'Pick a shape first.', { fadeAfterMs: NOTICE_MS });
+      return;
+    }
+    this.exportDialog.open(this.exportSubject(individual));
+  }
+
+  private exportSubject(individual: Individual): ExportSubject {
+    const id = this.ownership.savedAs(individual.genome);
+    const name = id === null ? 'The picked shape' : (this.perturbationNames.get(id) ?? `Perturbation #${id}`);
+    return { id, name, text: individual.text };
+  }
+
+  private async downloadPickedMesh(): Promise<void> {
+    const individual = this.picked();
+    if (individual === null) return this.openExport();
+    const subject = this.exportSubject(individual);
+    if (subject.id === null || this.whyNoMesh() !== null) return this.exportDialog.open(subject);
+    this.host.status.info('Baking the mesh…');
+    const problem = await this.downloadMesh(subject.id, 'glb');
+    if (problem === null) this.host.status.info('Downloaded the mesh (GLB).', { fadeAfterMs: NOTICE_MS });
+    else this.host.status.error(problem);
+  }
+
+  private whyNoMesh(): string | null {
+    const source = this.models.current?.source;
+    if (source === undefined) return 'No model is on show.';
+    if (source.kind !== 'server') {
+      return 'The server bakes meshes onto its own models: share this model first (Models → Share model), or pick a server model.';
+    }
+    return null;
+  }
+
+  private async downloadMesh(id: number, format: 'glb' | 'obj'): Promise<string | null> {
+    const why = this.whyNoMesh();
+    const source = this.models.current?.source;
+    if (why !== null || source?.kind !== 'server') return why;
+    const t = Math.round(this.host.time() * 1000) / 1000;
+    try {
+      const blob = await this.host.api.bakePerturbation(id, { model: source.id, t, amplitude: this.host.amplitude(), format });
+      download(blob, `${fileStem(this.perturbationNames.get(id) ?? `perturbation-${id}`)}-${fileStem(source.id)}-t${t}.${format}`);
+      return null;
+    } catch (error) {
+      return `The mesh could not be baked: ${messageOf(error)}`;
+    }
+  }
+
+  // --- the gallery's actions --------------------------------------------------------
+
+  private glslOf(item: Perturbation): Promise<string> {
+    let glsl = this.glslCache.get(item.id);
+    if (glsl === undefined) {
+      // The server's text reads back as exactly the genome (constants in repr form).
+      glsl = this.host.api.parseExpression(item.text, item.genome.mode).then((expression) => expression.glsl);
+      glsl.catch(() => this.glslCache.delete(item.id));
+      this.glslCache.set(item.id, glsl);
+    }
+    return glsl;
+  }
+
+  /** A camera where the grid's is, looking at the model's centre. */
+  private previewPose(): PerspectiveCamera {
+    const rig = this.host.grid.rig;
+    const camera = new PerspectiveCamera();
+    camera.position.copy(rig.master.position).sub(rig.controls.target);
+    camera.lookAt(0, 0, 0);
+    return camera;
+  }
+
+  private async seed(item: Perturbation): Promise<string | null> {
+    const evolution = this.host.breeding.state.evolution;
+    if (evolution === null) return this.startFrom(item);
+    const problem = await this.adopt(() => this.host.api.seed(evolution.id, { perturbation_id: item.id }));
+    if (problem !== null) {
+      return /cannot join/.test(problem) ? `${problem}. “Start from this” starts a ${item.genome.mode} evolution with it.` : problem;
+    }
+    this.seeded(item.genome, item.id, `“${item.name}”`);
+    return null;
+  }
+
+  private async startFrom(item: Perturbation): Promise<string | null> {
+    const params = this.modelChoice.newParams(item.genome.mode);
+    const problem = await this.adopt(() => this.host.api.createEvolution(params, { seed_perturbation_id: item.id }));
+    if (problem !== null) return problem;
+    this.seeded(item.genome, item.id, `A new evolution from “${item.name}”`);
+    return null;
+  }
+
+  /** After a seed is on show: remember its origin, close the gallery, say which cell. */
+  private seeded(genome: Genome, id: number | null, what: string): void {
+    if (id !== null) this.ownership.noteSeed(genome, id);
+    this.gallery.close();
+    const state = this.host.breeding.state;
+    const mode = String(state.evolution?.params['mode'] ?? genome.mode);
+    const key = genomeKey(genomeAs(genome, mode));
+    const cell = state.shown.findIndex((individual) => genomeKey(individual.genome) === key);
+    const where = cell < 0 ? 'it is in the population.' : `it is in cell ${cell + 1}.`;
+    this.host.status.info(`${what}: ${where}`, { fadeAfterMs: NOTICE_MS });
+  }
+
+  /** Breeding.adopt, with its failure returned as text instead of left as the page's notice. */
+  private async adopt(change: () => Promise<Evolution>): Promise<string | null> {
+    const breeding = this.host.breeding;
+    if (await breeding.adopt(change)) return null;
+    const problem = breeding.state.notice?.text ?? 'The evolution did not change.';
+    breeding.dismissNotice();
+    return problem;
+  }
+
+  private async removePerturbation(item: Perturbation): Promise<string | null> {
+    const token = this.ownership.perturbationToken(item.id);
+    if (token === null) return 'Only the browser that saved it can delete it.';
+    try {
+      await this.host.api.deletePerturbation(item.id, token);
+    } catch (error) {
+      return messageOf(error);
+    }
+    this.ownership.forgetPerturbation(item.id);
+    this.glslCache.delete(item.id);
+    this.host.status.info(`Deleted “${item.name}” from the gallery.`, { fadeAfterMs: NOTICE_MS });
+    return null;
+  }
+
+  private downloadPerturbation(item: Perturbation): void {
+    const file: PerturbationFile = { name: item.name, genome: item.genome, text: item.text };
+    download(new Blob([`${JSON.stringify(file, null, 2)}\n`], { type: 'application/json' }), `${fileStem(item.name)}.json`);
+  }
+
+  /** A perturbation .json (as Download writes it) into the evolution; the server checks the genome. */
+  private async loadPerturbation(file: File): Promise<void> {
+    let parsed: PerturbationFile;
+    try {
+      parsed = perturbationFromJson(await file.text());
+    } catch (error) {
+      this.host.status.error(`“${file.name}” is not a perturbation file: ${messageOf(error)}`);
+      return;
+    }
+    const genome = parsed.genome;
+    const evolution = this.host.breeding.state.evolution;
+    const problem = await this.adopt(() =>
+      evolution === null
+        ? this.host.api.createEvolution(this.modelChoice.newParams(genome.mode), { seed_genome: genome })
+        : this.host.api.seed(evolution.id, { genome }),
+    );
+    if (problem !== null) {
+      this.host.status.error(`“${file.name}” was not taken: ${problem}`);
+      return;
+    }
+    this.seeded(genome, null, `Loaded “${parsed.name}”`);
+  }
+
+
+}
+
+/** The perturbation in a .json file's text; throws with what is wrong. */
+export function perturbationFromJson(source: string): PerturbationFile {
+  let json: unknown;
+  try {
+    json = JSON.parse(source);
+  } catch {
+    throw new Error('it is not JSON.');
+  }
+  if (typeof json !== 'object' || json === null || Array.isArray(json)) throw new Error('expected an object with name and genome.');
+  const record = json as Record<string, unknown>;
+  const genome = record['genome'];
+  if (typeof genome !== 'object' || genome === null || !Array.isArray((genome as Record<string, unknown>)['trees'])) {
+    throw new Error('it has no genome ({"mode", "trees"}).');
+  }
+  const mode = (genome as Record<string, unknown>)['mode'];
+  if (typeof mode !== 'string') throw new Error('its genome has no mode.');
+  const name = typeof record['name'] === 'string' && record['name'].trim() !== '' ? record['name'] : 'a perturbation';
+  const text = typeof record['text'] === 'string' ? record['text'] : '';
+  return { name, genome: genome as Genome, text };
+}
+
+function messageOf(error: unknown): string {
+  return error instanceof Error ? error.message : String(error);
+}
