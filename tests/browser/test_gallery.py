@@ -154,7 +154,7 @@ def test_save_puts_it_in_the_gallery_with_its_thumbnail_and_seed_brings_it_back(
     wait_idle(page, 1)
     open_gallery(page)
     open_item(page, XSS)
-    page.get_by_role("button", name="Seed evolution").click()
+    page.keyboard.press("s")  # Seed evolution
     page.get_by_role("dialog", name="Gallery").wait_for(state="hidden", timeout=READY_TIMEOUT_MS)
     now = evolution(page)
     assert now["generation"] == 1
@@ -374,4 +374,43 @@ def test_download_mesh_opens_in_gltfloader_and_trimesh(watched: Watched, live_se
         dialog.get_by_role("button", name="Download the mesh as OBJ").click()
     obj = trimesh.load(io.BytesIO(info.value.path().read_bytes()), file_type="obj", force="mesh", process=False)
     assert len(obj.faces) == 27036
+    no_errors(watched)
+
+
+# --- names and keys -----------------------------------------------------------------------
+
+UNNAMED = """() => [...document.querySelectorAll('dialog[open] button, dialog[open] input, dialog[open] select, #panel button')]
+  .filter((e) => {
+    const labelled = (e.labels && [...e.labels].some((l) => l.textContent.trim()))
+      || (e.getAttribute('aria-label') || '').trim() || (e.tagName === 'BUTTON' && e.textContent.trim());
+    return !labelled;
+  }).map((e) => e.outerHTML.slice(0, 80))"""
+
+
+def test_every_control_is_named_and_its_keys_are_in_the_help(watched: Watched, live_server):
+    create_perturbation(live_server, "for the keys", "x * 0.5")
+    page = start(watched, live_server)
+    keys = {"Save…": "K", "Export…": "E", "Models…": "M", "Load model…": "O", "Gallery": "G", "Load perturbation…": "L"}
+    for name, key in keys.items():
+        control = page.get_by_role("button", name=name, exact=True)
+        assert control.count() == 1, name
+        assert control.get_attribute("aria-keyshortcuts") == key, name
+    page.keyboard.press("?")
+    help_text = page.get_by_role("dialog", name="Keyboard and mouse").text_content()
+    for expected in ("Save the picked shape to the gallery", "Export its shader", "Download its mesh", "The gallery",
+                     "Load a perturbation .json", "Pick a model", "Load a model file", "Share the model on show",
+                     "In the gallery", "Seed the evolution with the item on show", "Copy the code"):  # fmt: skip
+        assert expected in help_text, expected
+    page.keyboard.press("?")
+
+    page.keyboard.press("1")
+    for open_key, title in (("g", "Gallery"), ("m", "Models"), ("k", "Save to the gallery"), ("e", "Export")):
+        page.keyboard.press(open_key)
+        dialog = page.get_by_role("dialog", name=title)
+        dialog.wait_for()
+        if title == "Gallery":
+            open_item(page, "for the keys")
+        assert page.evaluate(UNNAMED) == [], title
+        page.keyboard.press("Escape")
+        dialog.wait_for(state="hidden")
     no_errors(watched)

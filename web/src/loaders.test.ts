@@ -1,4 +1,4 @@
-import { BoxGeometry, BufferAttribute, BufferGeometry, Group, Mesh, SphereGeometry, Vector3 } from 'three';
+import { Bone, BoxGeometry, BufferAttribute, BufferGeometry, Group, Mesh, Skeleton, SkinnedMesh, SphereGeometry, Uint16BufferAttribute, Vector3 } from 'three';
 import { describe, expect, it } from 'vitest';
 import { ModelFileError, WELD_TOLERANCE, formatOf, parseModel, preparedGeometry } from './loaders';
 import { modelJson, whyNotShareable } from './modelJson';
@@ -64,6 +64,21 @@ describe('preparedGeometry', () => {
     expect(extent.z / extent.x).toBeCloseTo(2 / 5.5, 5);
     // Each box's 24 split corners weld into 8.
     expect(geometry.getAttribute('position').count).toBe(16);
+  });
+
+  it('takes a skinned mesh in its rest pose, whatever its bones do', () => {
+    const geometry = new BoxGeometry(1, 2, 3);
+    const count = geometry.getAttribute('position').count;
+    geometry.setAttribute('skinIndex', new Uint16BufferAttribute(new Uint16Array(count * 4), 4));
+    geometry.setAttribute('skinWeight', new BufferAttribute(new Float32Array(count * 4).fill(0.25), 4));
+    const bone = new Bone();
+    const mesh = new SkinnedMesh(geometry);
+    mesh.add(bone);
+    mesh.bind(new Skeleton([bone]));
+    bone.rotation.x = Math.PI / 2;
+    bone.position.set(5, 0, 0);
+    const extent = size(preparedGeometry(mesh));
+    expect(extent.toArray().map((v) => v / extent.z)).toEqual([1 / 3, 2 / 3, 1].map((v) => expect.closeTo(v, 5)));
   });
 
   it('reads a bare STL-like triangle soup and a non-indexed geometry', () => {

@@ -14,7 +14,7 @@ import type { Rect } from './layout';
 import { evolutionHash, parseEvolutionHash } from './route';
 import { StepTimer } from './timing';
 import type { StepTiming } from './timing';
-import { Collection } from './ui/collection';
+import { Collection, DIALOG_KEYS } from './ui/collection';
 import { HelpDialog } from './ui/help';
 import { Panel } from './ui/panel';
 import { bindCanvasPointer } from './ui/pointer';
@@ -139,7 +139,7 @@ const startDialog = new StartDialog(async (params) => {
   return problem;
 });
 startDialog.bindEscape();
-const help = new HelpDialog();
+const help = new HelpDialog(DIALOG_KEYS);
 // Save, Gallery, Export, Models: their buttons go in the panel's slots.
 const collection = new Collection({
   api,

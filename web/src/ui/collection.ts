@@ -16,10 +16,12 @@ import { ModelStage } from '../modelStage';
 import { OffscreenView } from '../offscreen';
 import { Ownership, genomeAs, genomeKey } from '../ownership';
 import { button, download, fileInput, fileStem } from './dom';
-import { ExportDialog } from './exportDialog';
+import { EXPORT_KEYS, ExportDialog } from './exportDialog';
 import type { ExportSubject } from './exportDialog';
-import { Gallery } from './gallery';
+import { GALLERY_KEYS, Gallery } from './gallery';
+import type { HelpSection } from './help';
 import { ModelChoice } from './modelChoice';
+import { MODEL_KEYS } from './modelPicker';
 import { SaveDialog } from './saveDialog';
 import type { StatusBanner } from './status';
 
@@ -34,6 +36,12 @@ export type CollectionCommand =
   | 'shareModel';
 
 export const THUMBNAIL_SIZE = 256;
+
+/** The keys inside its dialogs, for the help overlay (HelpDialog). */
+export const DIALOG_KEYS: HelpSection[] = [
+  { title: 'In the gallery', rows: GALLERY_KEYS },
+  { title: 'In Export and Models', rows: [...EXPORT_KEYS, ...MODEL_KEYS, [['Esc'], 'Close the dialog']] },
+];
 const NOTICE_MS = 6000;
 
 export interface CollectionHost {

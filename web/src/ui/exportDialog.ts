@@ -12,6 +12,13 @@ const TARGETS: Array<{ target: ShaderTarget; label: string }> = [
 ];
 const COPIED_MS = 1500;
 
+/** The keys inside Export, for the help overlay. */
+export const EXPORT_KEYS: Array<[string[], string]> = [
+  [['1', ' / ', '2', ' / ', '3'], 'three.js / GLSL ES 3.00 / Godot 4'],
+  [['C'], 'Copy the code'],
+  [['D'], 'Download the shader file'],
+];
+
 export interface ExportSubject {
   /** The saved perturbation, or null for a shape not saved yet. */
   id: number | null;
@@ -49,12 +56,12 @@ export class ExportDialog {
     this.dialog = dialog;
     this.subject = el('p', { className: 'export-subject' });
     this.tabs = TARGETS.map(({ target, label }) => {
-      const tab = button(label, () => void this.show(target), { attrs: { role: 'tab', 'aria-selected': 'false', 'data-target': target } });
-      return tab;
+      const key = String(TARGETS.findIndex((t) => t.target === target) + 1);
+      return button(label, () => void this.show(target), { attrs: { role: 'tab', 'aria-selected': 'false', 'data-target': target, 'aria-keyshortcuts': key, title: `${label} (${key})` } });
     });
     this.code = el('code', {});
-    this.copy = button('Copy', () => void this.copyCode(), { attrs: { 'aria-label': 'Copy the shader code' } });
-    this.save = button('Download', () => this.downloadCode(), { attrs: { 'aria-label': 'Download the shader file' } });
+    this.copy = button('Copy', () => void this.copyCode(), { attrs: { 'aria-label': 'Copy the shader code', 'aria-keyshortcuts': 'C' } });
+    this.save = button('Download', () => this.downloadCode(), { attrs: { 'aria-label': 'Download the shader file', 'aria-keyshortcuts': 'D' } });
     this.shaderPart = el('section', { className: 'export-shader', attrs: { 'aria-label': 'Shader' } },
       el('div', { className: 'export-tabs', attrs: { role: 'tablist', 'aria-label': 'Shader language' } }, ...this.tabs),
       el('pre', { className: 'export-code', attrs: { tabindex: 0, 'aria-label': 'Shader code' } }, this.code),
@@ -83,12 +90,14 @@ export class ExportDialog {
     ); // prettier-ignore
     this.dialog.addEventListener('keydown', (event) => {
       if (event.target instanceof HTMLInputElement || event.ctrlKey || event.metaKey || event.altKey) return;
-      const index = ['1', '2', '3'].indexOf(event.key);
-      const choice = TARGETS[index];
-      if (choice !== undefined && this.current?.id !== null) {
-        event.preventDefault();
-        void this.show(choice.target);
-      }
+      if (this.current?.id === null || this.current === null) return;
+      const choice = TARGETS[['1', '2', '3'].indexOf(event.key)];
+      const key = event.key.toLowerCase();
+      if (choice !== undefined) void this.show(choice.target);
+      else if (key === 'c') void this.copyCode();
+      else if (key === 'd') this.downloadCode();
+      else return;
+      event.preventDefault();
     });
   }
 
@@ -109,6 +118,8 @@ export class ExportDialog {
     this.meshNote.textContent = why ?? 'Baked by the server at the current time and amplitude, onto the model on show.';
     if (!this.dialog.open) this.dialog.showModal();
     if (saved) void this.show(this.target);
+    const focus = saved ? this.tabs.find((tab) => tab.dataset['target'] === this.target) : this.unsaved.querySelector('button');
+    focus?.focus();
   }
 
   close(): void {

@@ -10,6 +10,19 @@ import { FIELD_OF_VIEW, FRAMED_RADIUS, framingDistance } from '../cameras';
 import { button, el, modal } from './dom';
 
 export const SEARCH_DEBOUNCE_MS = 300;
+
+/** The keys inside the gallery, for the help overlay. */
+export const GALLERY_KEYS: Array<[string[], string]> = [
+  [['/'], 'Search names and equations'],
+  [['S'], 'Seed the evolution with the item on show'],
+  [['T'], 'Start a new evolution from it'],
+  [['D'], 'Download it as .json'],
+  [['E'], 'Export its shader'],
+  [['X'], 'Download its mesh, baked now, as GLB'],
+  [['Delete'], 'Delete it (yours only; press twice)'],
+  [['Backspace'], 'Back to all of them'],
+  [['Esc'], 'Close the gallery'],
+];
 const PAGE_SIZE = 24;
 const PREVIEW_SIZE = 420;
 const CONFIRM_MS = 4000;
@@ -240,6 +253,7 @@ class Detail {
   private drawnTime = NaN;
   private dirty = true;
   private disposed = false;
+  private busy = false;
 
   constructor(
     private readonly item: Perturbation,
@@ -279,12 +293,14 @@ class Detail {
       ),
       el('div', { className: 'gallery-actions' },
         button('Seed evolution', () => void this.act(() => actions.seed(item), 'Seeding…'), {
-          className: 'primary', attrs: { title: 'Put it into the running evolution: it shows among the nine' },
+          className: 'primary', attrs: { title: 'Put it into the running evolution: it shows among the nine (S)', 'aria-keyshortcuts': 'S' },
         }),
         button('Start from this', () => void this.act(() => actions.startFrom(item), 'Starting…'), {
-          attrs: { title: 'A new evolution, seeded with it' },
+          attrs: { title: 'A new evolution, seeded with it (T)', 'aria-keyshortcuts': 'T' },
         }),
-        button('Download', () => actions.download(item), { attrs: { title: 'Save its genome as a .json file (Load perturbation takes it back)' } }),
+        button('Download', () => actions.download(item), {
+          attrs: { title: 'Save its genome as a .json file; Load perturbation takes it back (D)', 'aria-keyshortcuts': 'D' },
+        }),
         button('Export shader…', () => actions.exportShader(item), { attrs: { title: 'three.js, GLSL ES 3.00 and Godot 4 code (E)', 'aria-keyshortcuts': 'E' } }),
         mesh('glb'),
         mesh('obj'),
@@ -311,19 +327,26 @@ class Detail {
     this.controls.dispose();
   }
 
+  /** The item's keys (listed in the help as GALLERY_KEYS). */
   private dialogKeys(): void {
     this.root.addEventListener('keydown', (event) => {
       if (event.target instanceof HTMLInputElement || event.ctrlKey || event.metaKey || event.altKey) return;
-      if (event.key === 'Backspace') {
-        event.preventDefault();
-        this.nav.back();
-      } else if (event.key.toLowerCase() === 'e') {
-        event.preventDefault();
-        this.actions.exportShader(this.item);
-      } else if (event.key.toLowerCase() === 'x' && this.actions.whyNoMesh() === null) {
-        event.preventDefault();
-        void this.act(() => this.actions.downloadMesh(this.item, 'glb'), 'Downloading…');
-      }
+      const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
+      const action: Record<string, () => void> = {
+        Backspace: () => this.nav.back(),
+        s: () => void this.act(() => this.actions.seed(this.item), 'Seeding…'),
+        t: () => void this.act(() => this.actions.startFrom(this.item), 'Starting…'),
+        d: () => this.actions.download(this.item),
+        e: () => this.actions.exportShader(this.item),
+        x: () => {
+          if (this.actions.whyNoMesh() === null) void this.act(() => this.actions.downloadMesh(this.item, 'glb'), 'Downloading…');
+        },
+        Delete: () => this.root.querySelector<HTMLButtonElement>('.gallery-actions .danger')?.click(),
+      };
+      const run = action[key];
+      if (run === undefined || this.busy) return;
+      event.preventDefault();
+      run();
     });
   }
 
@@ -363,12 +386,14 @@ class Detail {
       }
       window.clearTimeout(armed);
       void this.act(() => this.actions.remove(this.item), 'Deleting…').then((done) => done && this.nav.removed());
-    }, { className: 'danger', attrs: { title: 'Delete it from the public gallery (you saved it in this browser)' } });
+    }, { className: 'danger', attrs: { title: 'Delete it from the public gallery; you saved it in this browser (Delete, twice)', 'aria-keyshortcuts': 'Delete' } });
     return remove;
   }
 
   /** Run an action, showing `busy` meanwhile and the reason when it fails; true when done. */
   private async act(action: () => Promise<string | null>, busy: string): Promise<boolean> {
+    if (this.busy) return false;
+    this.busy = true;
     const buttons = [...this.root.querySelectorAll<HTMLButtonElement>('.gallery-actions button')];
     const enabled = buttons.filter((b) => !b.disabled);
     for (const b of enabled) b.disabled = true;
@@ -379,6 +404,7 @@ class Detail {
       else this.message.hidden = true;
       return problem === null;
     } finally {
+      this.busy = false;
       for (const b of enabled) b.disabled = false;
     }
   }

@@ -13,12 +13,19 @@ const MOUSE: Array<[string, string]> = [
 
 const WORDS = new Set([' + ', ' or ', ' / ', ' – ']);
 
+/** Keys that work inside a dialog, listed after the page's own (see ui/collection.ts). */
+export interface HelpSection {
+  title: string;
+  /** Each row: the key chips (with the words of Shortcut.keys) and what they do. */
+  rows: Array<[string[], string]>;
+}
+
 export class HelpDialog {
   private readonly dialog: HTMLDialogElement;
 
-  constructor() {
+  constructor(more: HelpSection[] = []) {
     this.dialog = byId('help-dialog') as HTMLDialogElement;
-    byId('help-list').replaceChildren(...groups());
+    byId('help-list').replaceChildren(...groups(more));
     byId('help-close').addEventListener('click', () => this.dialog.close());
     // A click on the backdrop (the dialog itself, outside its content) closes it.
     this.dialog.addEventListener('click', (event) => {
@@ -36,12 +43,13 @@ export class HelpDialog {
   }
 }
 
-function groups(): HTMLElement[] {
+function groups(more: HelpSection[]): HTMLElement[] {
   const byGroup = new Map<string, Shortcut[]>();
   for (const shortcut of SHORTCUTS) byGroup.set(shortcut.group, [...(byGroup.get(shortcut.group) ?? []), shortcut]);
   const sections = [...byGroup].map(([group, shortcuts]) =>
     section(group, shortcuts.map((s) => [keys(s.keys), s.does])),
   );
+  for (const extra of more) sections.push(section(extra.title, extra.rows.map(([names, does]) => [keys(names), does])));
   sections.push(section('Mouse', MOUSE.map(([what, does]) => [text(what), does])));
   return sections;
 }

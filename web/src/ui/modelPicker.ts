@@ -6,6 +6,12 @@ import { PROCEDURAL_MODELS } from '../procedural';
 import type { ModelSource } from '../modelStage';
 import { button, el, modal } from './dom';
 
+/** The keys inside Models, for the help overlay. */
+export const MODEL_KEYS: Array<[string[], string]> = [
+  [['O'], 'Load a model file'],
+  [['U'], 'Share the model on show: type its name'],
+];
+
 export interface ModelPickerActions {
   list(cursor: string | null): Promise<{ items: ModelSummary[]; next: string | null }>;
   current(): { source: ModelSource; vertices: number } | null;
@@ -67,6 +73,14 @@ export class ModelPicker {
       this.shareNote,
       this.message,
     ); // prettier-ignore
+    this.dialog.addEventListener('keydown', (event) => {
+      if (event.target instanceof HTMLInputElement || event.ctrlKey || event.metaKey || event.altKey) return;
+      const key = event.key.toLowerCase();
+      if (key === 'o') actions.openFile();
+      else if (key === 'u' && !this.shareName.disabled) this.shareName.focus();
+      else return;
+      event.preventDefault();
+    });
   }
 
   get isOpen(): boolean {
@@ -117,6 +131,8 @@ export class ModelPicker {
       this.next = page.next;
       this.more.hidden = page.next === null;
       this.serverList.append(...page.items.map((model) => this.serverItem(model)));
+      // Start the keyboard on the model on show.
+      if (cursor === null && this.dialog.open) this.dialog.querySelector<HTMLElement>('.model-choice[aria-current="true"]')?.focus();
     } catch (error) {
       this.serverList.replaceChildren(el('li', { className: 'form-error' }, `The models could not be listed: ${messageOf(error)}`));
     }
