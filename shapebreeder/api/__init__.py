@@ -50,6 +50,15 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
         response.headers["Cache-Control"] = "no-cache"
         return response
 
+    @app.get("/bench.html")
+    def bench_page():
+        # The plain three.js page bench/render.py compares the grid with.
+        if not (STATIC_DIR / "bench.html").is_file():
+            raise Problem(404, "Not Found", "the front end is not built: run `make build`")
+        response = send_from_directory(STATIC_DIR, "bench.html")
+        response.headers["Cache-Control"] = "no-cache"
+        return response
+
     @app.get("/assets/<path:name>")
     def assets(name: str):
         response = send_from_directory(STATIC_DIR / "assets", name)

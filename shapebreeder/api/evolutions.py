@@ -57,12 +57,18 @@ def _utc(value):
     return value.replace(tzinfo=timezone.utc) if value.tzinfo is None else value
 
 
+def max_generations(population: int) -> int:
+    return max(1, min(1000, MAX_WORK_PER_REQUEST // max(1, population)))
+
+
 def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
+    population = int(record.params.get("population", 100))
     return EvolutionOut(
         id=record.id, generation=record.generation, version=record.version, params=record.params,
         model_id=record.model_id, branched_from=record.branched_from,
         shown=[individual_out(raw) for raw in record.shown],
         created_at=_utc(record.created_at), updated_at=_utc(record.updated_at),
+        max_generations_per_step=max_generations(population),
     )
 
 

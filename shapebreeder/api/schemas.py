@@ -224,6 +224,7 @@ class EvolutionOut(BaseModel):
     shown: list[IndividualOut]
     created_at: datetime
     updated_at: datetime
+    max_generations_per_step: int = Field(description="the most generations one POST /steps may ask for")
 
 
 class GenerationOut(BaseModel):
