@@ -146,11 +146,14 @@ def test_save_puts_it_in_the_gallery_with_its_thumbnail_and_seed_brings_it_back(
     assert image_drawn_fraction(page, ".gallery-preview") > 0.02, "the live preview shows the shape"
     page.get_by_role("button", name="← All perturbations").click()
     page.keyboard.press("Escape")
+    page.get_by_role("dialog", name="Gallery").wait_for(state="hidden")
 
     # Breed it away, then seed it back: it is on show at once, first of the nine.
     page.keyboard.press("1")
     page.keyboard.press("2")
-    page.keyboard.press("Enter")
+    ids = [s["id"] for s in state(page)["shown"]]
+    assert state(page)["picks"] == [ids[1]], (state(page), page.evaluate("document.activeElement.outerHTML.slice(0, 120)"))
+    page.get_by_role("button", name="Next generation").click()
     wait_idle(page, 1)
     open_gallery(page)
     open_item(page, XSS)
@@ -365,6 +368,7 @@ def test_download_mesh_opens_in_gltfloader_and_trimesh(watched: Watched, live_se
     dialog.wait_for()
     assert "share this model first" in dialog.text_content(), "a file model on show cannot be baked by the server"
     page.keyboard.press("Escape")
+    dialog.wait_for(state="hidden")
     page.keyboard.press("m")
     page.get_by_role("dialog", name="Models").get_by_role("button", name="Human (MakeHuman, CC0)").click()
     page.wait_for_function("() => window.__shapebreederCollection.model()?.id === 'human'", timeout=READY_TIMEOUT_MS)
@@ -407,7 +411,11 @@ def test_every_control_is_named_and_its_keys_are_in_the_help(watched: Watched, l
     for open_key, title in (("g", "Gallery"), ("m", "Models"), ("k", "Save to the gallery"), ("e", "Export")):
         page.keyboard.press(open_key)
         dialog = page.get_by_role("dialog", name=title)
-        dialog.wait_for()
+        try:
+            dialog.wait_for(timeout=10_000)
+        except Exception as error:
+            where = page.evaluate("[document.activeElement.outerHTML.slice(0, 100), [...document.querySelectorAll('dialog[open]')].map((d) => d.id)]")
+            raise AssertionError(f"{open_key} did not open {title}: focus and open dialogs {where}, errors {watched.page_errors} {watched.console_errors}, status {page.locator('#status').text_content()}") from error
         if title == "Gallery":
             open_item(page, "for the keys")
         assert page.evaluate(UNNAMED) == [], title

@@ -243,6 +243,7 @@ def test_a_loaded_model_can_be_shared_and_only_its_sharer_deletes_it(watched: Wa
     shared.wait_for()
     assert "yours" in shared.text_content()
     page.keyboard.press("Escape")
+    dialog.wait_for(state="hidden")
 
     # The server has it as three.js JSON that reads back to the same shape.
     stored = api(live_server, "GET", f"/api/models/{created['id']}")

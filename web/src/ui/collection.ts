@@ -60,8 +60,6 @@ export interface CollectionHost {
 /** What browser tests read (window.__shapebreederCollection). */
 export interface CollectionHooks {
   model(): { kind: string; name: string; vertices: number; id: string | null } | null;
-  /** The data: URL of the last thumbnail sent with a save. */
-  lastThumbnail: string | null;
 }
 
 declare global {
@@ -123,6 +121,7 @@ export class Collection {
       },
       time: () => host.time(),
       pose: () => this.previewPose(),
+      release: () => this.offscreen.dispose(),
       seed: (item) => this.seed(item),
       startFrom: (item) => this.startFrom(item),
       remove: (item) => this.removePerturbation(item),
@@ -162,7 +161,6 @@ export class Collection {
         const source = model.source;
         return { kind: source.kind, name: source.name, vertices: model.vertices, id: 'id' in source ? source.id : null };
       },
-      lastThumbnail: null,
     };
     window.__shapebreederCollection = this.hooks;
   }
@@ -251,11 +249,16 @@ export class Collection {
     }
     this.host.grid.uniforms.sbTime.value = this.host.time();
     const thumbnail = this.offscreen.snapshot(model.geometry, individual.glsl, this.host.grid.rig.master, THUMBNAIL_SIZE);
+    // Its program and target are not needed again: keep the renderer's programs to the nine.
+    this.offscreen.dispose();
     this.host.redraw();
     const parentId = this.ownership.seedOf(individual.genome);
     const parent = parentId === null ? null : { id: parentId, name: this.perturbationNames.get(parentId) ?? null };
-    this.saveDialog.open({ individual, thumbnail, modelName: model.source.name, parent }, async (name, note) => {
-      const body = { name, note, genome: individual.genome, model_id: this.modelChoice.serverModelId(), parent_id: parentId, thumbnail };
+    const modelId = this.modelChoice.serverModelId();
+    const listedOn = this.modelChoice.modelName(modelId);
+    const modelName = model.source.kind === 'server' ? model.source.name : `${model.source.name} (the gallery lists it on ${listedOn}, the evolution’s model)`;
+    this.saveDialog.open({ individual, thumbnail, modelName, parent }, async (name, note) => {
+      const body = { name, note, genome: individual.genome, model_id: modelId, parent_id: parentId, thumbnail };
       let saved;
       try {
         saved = await this.host.api.savePerturbation(body);
@@ -268,7 +271,6 @@ export class Collection {
           return messageOf(again);
         }
       }
-      this.hooks.lastThumbnail = thumbnail;
       this.ownership.ownPerturbation(saved.id, saved.owner_token);
       this.ownership.noteSaved(individual.genome, saved.id);
       this.perturbationNames.set(saved.id, saved.name);

@@ -48,6 +48,12 @@ export function modal(id: string, title: string, className = ''): { dialog: HTML
   const body = el('div', { className: 'dialog-body' });
   const dialog = el('dialog', { className: `sb-dialog ${className}`.trim(), attrs: { id, 'aria-labelledby': `${id}-title` } }, header, body);
   close.addEventListener('click', () => dialog.close());
+  // With nothing to give the focus back to, it would stay on a control of the closed
+  // dialog until the next frame, and the page's shortcuts would take it for typing.
+  dialog.addEventListener('close', () => {
+    const focused = document.activeElement;
+    if (focused instanceof HTMLElement && dialog.contains(focused)) focused.blur();
+  });
   // A click on the backdrop (the dialog itself, outside its content) closes it.
   dialog.addEventListener('click', (event) => {
     if (event.target === dialog) dialog.close();

@@ -40,6 +40,8 @@ export interface GalleryActions {
   time(): number;
   /** A camera posed as the grid's view. */
   pose(): PerspectiveCamera;
+  /** The preview is gone: free what draw() held. */
+  release(): void;
   /** Each resolves to null when done, else the reason it was not. */
   seed(item: Perturbation): Promise<string | null>;
   startFrom(item: Perturbation): Promise<string | null>;
@@ -325,6 +327,7 @@ class Detail {
     this.disposed = true;
     cancelAnimationFrame(this.frame);
     this.controls.dispose();
+    this.actions.release();
   }
 
   /** The item's keys (listed in the help as GALLERY_KEYS). */

@@ -148,6 +148,8 @@ export function matchShortcut(press: KeyPress): Match | null {
 /** Keys a focused control needs for itself, so they are not shortcuts there. */
 export function keyBelongsToControl(target: EventTarget | null, key: string): boolean {
   if (!(target instanceof HTMLElement)) return false;
+  // A control in a dialog just closed keeps the focus until the next frame; it is gone.
+  if (target.closest('dialog:not([open])') !== null) return false;
   if (target instanceof HTMLTextAreaElement || target instanceof HTMLSelectElement) return key !== 'Escape';
   if (target instanceof HTMLInputElement) {
     if (target.type === 'range' || target.type === 'checkbox') {
