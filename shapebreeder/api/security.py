@@ -27,8 +27,10 @@ DEFAULT_RATE_LIMIT = "120/minute"
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
 # No inline script or style, no remote origins; blob: for models the user loads.
+# 'wasm-unsafe-eval' lets the Draco decoder compile its WebAssembly; it permits no
+# evaluation of JavaScript text, which would need 'unsafe-eval'.
 CSP = (
-    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
+    "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; img-src 'self' data: blob:; "
     "connect-src 'self' blob: data:; worker-src 'self' blob:; object-src 'none'; base-uri 'none'; "
     "form-action 'self'; frame-ancestors 'none'"
 )

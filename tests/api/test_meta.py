@@ -8,7 +8,8 @@ def test_health_and_security_headers(client):
     assert response.status_code == 200
     assert response.get_json() == {"status": "ok"}
     csp = response.headers["Content-Security-Policy"]
-    assert "script-src 'self'" in csp and "unsafe-inline" not in csp and "frame-ancestors 'none'" in csp
+    assert "script-src 'self' 'wasm-unsafe-eval';" in csp and "frame-ancestors 'none'" in csp
+    assert "unsafe-inline" not in csp and "'unsafe-eval'" not in csp
     assert response.headers["X-Content-Type-Options"] == "nosniff"
     assert response.headers["Referrer-Policy"] == "no-referrer"
 
