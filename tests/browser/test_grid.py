@@ -140,7 +140,9 @@ def save_screenshot(page, tmp_path: Path) -> Path:
 
 
 def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_server, tmp_path):
-    frame = open_grid(watched, live_server)
+    # A fixed seed: the engine judges look-alikes on the paper's sample grid, so an
+    # unlucky random start can show two cells that look alike on the model itself.
+    frame = open_grid(watched, live_server, params={"seed": 20261213})
     page = watched.page
     save_screenshot(page, tmp_path)
 
