@@ -26,6 +26,7 @@ Member = tuple[int, ...]  # the forest ids of one individual's trees
 BATCH = 64  # rows of 10,000 float32: a batch stays in cache
 GROUP_ELEMENTS = 1 << 20  # values stacked at once when scoring parts of one shape
 MAX_CACHED_BYTES = 256 * 2**20
+MAX_CACHED_ROWS_BYTES = 64 * 2**20
 # numeric may carry faster equivalents of the table's functions (checked against
 # the table there, and again in our tests); the table itself otherwise.
 _FUNCTIONS = dict(
@@ -56,6 +57,8 @@ class Behaviours:
         self.size = samples.count * per_point
         self._values: dict[int, np.ndarray] = {}
         self._bytes = 0
+        self._rows: dict[Member, tuple[np.ndarray, bool]] = {}
+        self._rows_bytes = 0
         self._picks: tuple[Member, ...] | None = None
         self._references: np.ndarray | None = None
         self._scanned: dict[Member, tuple[float, float]] = {}
@@ -131,7 +134,28 @@ class Behaviours:
     def batch(self, members: Sequence[Member]) -> tuple[np.ndarray, np.ndarray]:
         """(clamped displacements, shape (len(members), self.size), float32;
         whether each was finite at every sample).  numeric.clamp_displacement's
-        rule: non-finite -> 0, then clamp each component to ±max_displacement."""
+        rule: non-finite -> 0, then clamp each component to ±max_displacement.
+
+        Rows are kept for the request (up to MAX_CACHED_ROWS_BYTES): scoring,
+        fitting and the showcase look at the same individuals."""
+        rows = self._rows
+        missing = [m for m in dict.fromkeys(members) if m not in rows]
+        if missing:
+            values, finite = self._compute(missing)
+            if self._rows_bytes + values.nbytes > MAX_CACHED_ROWS_BYTES:
+                rows.clear()
+                self._rows_bytes = 0
+            for member, value, ok in zip(missing, values, finite):
+                rows[member] = (value, bool(ok))
+            self._rows_bytes += values.nbytes
+            if len(missing) == len(members):
+                return values, finite
+        found = [rows.get(m) for m in members]
+        if any(f is None for f in found):  # cleared on the way: compute what is asked, as asked
+            return self._compute(list(members))
+        return np.stack([f[0] for f in found]), np.array([f[1] for f in found], dtype=bool)
+
+    def _compute(self, members: Sequence[Member]) -> tuple[np.ndarray, np.ndarray]:
         shape = self.samples.shape
         count = len(members)
         finite = np.ones(count, dtype=bool)
@@ -158,6 +182,51 @@ class Behaviours:
     def features(self, member: Member) -> np.ndarray:
         return self.batch([member])[0][0]
 
+    def tree_values(self, root: int) -> np.ndarray:
+        """One tree's values at every sample, flat float64, non-finite as 0 and
+        clamped to ±max_displacement (what a component of its displacement can be)."""
+        self._ensure([root])
+        value = self._values[root]
+        with np.errstate(all="ignore"):
+            value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
+        limit = self.max_displacement
+        value = np.minimum(np.maximum(value, -limit), limit)
+        return np.broadcast_to(value, self.samples.shape).astype(np.float64).reshape(-1)
+
+    def motion(self, rows: np.ndarray) -> np.ndarray:
+        """For each row of features: how far the displacement strays from a
+        static rigid shift (largest |component - its mean| over the samples).
+        A constant displacement moves the whole model and changes nothing of its
+        shape, so the showcase counts it as dead.  Along normals a constant
+        inflates the model: there the largest |displacement| itself."""
+        rows = np.atleast_2d(rows)
+        if self._with_normals:
+            return np.abs(rows).max(axis=1, initial=0.0)
+        parts = rows.reshape(len(rows), 3 if self.mode == "axes" else 1, -1)
+        return np.abs(parts - parts.mean(axis=2, keepdims=True)).max(axis=(1, 2), initial=0.0)
+
+    def tree_reach(self, root: int) -> float:
+        """The largest finite |value| of one tree over the samples (0 if none)."""
+        self._ensure([root])
+        value = self._values[root]
+        with np.errstate(all="ignore"):
+            finite = np.abs(value[np.isfinite(value)])
+        return float(finite.max()) if finite.size else 0.0
+
+    def tree_matrix(self, roots: Sequence[int]) -> np.ndarray:
+        """``tree_values`` of many trees, one row each, float32."""
+        self._ensure(list(roots))
+        limit = self.max_displacement
+        out = np.empty((len(roots), *self.samples.shape), dtype=DTYPE)
+        with np.errstate(all="ignore"):
+            for row, root in zip(out, roots):
+                value = self._values[root]
+                if not np.isfinite(value).all():
+                    value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
+                row[...] = np.minimum(np.maximum(value, -limit), limit)
+        self._trim()
+        return out.reshape(len(roots), -1)
+
     def scan(self, members: Sequence[Member], picks: Sequence[Member] = ()):
         """For each member: (squared distance to the nearest of ``picks``, or inf
         without picks; largest |displacement| component, or -1 if not finite).
@@ -174,6 +243,22 @@ class Behaviours:
             self._references = np.stack([self.features(p) for p in picks]) if picks else None
             self._scanned = {}
             self._marginals = {}
+        return self._scan_cached(members)
+
+    def scan_towards(self, members: Sequence[Member], reference: np.ndarray):
+        """``scan`` against one displacement given as flat features (an estimate
+        of where the person is heading) instead of picks.  Results are kept while
+        the same array is given."""
+        key = ("reference", id(reference))
+        if key != self._picks:
+            self._picks = key
+            self._held = reference  # alive while its id is the key
+            self._references = np.asarray(reference, dtype=DTYPE).reshape(1, self.size)
+            self._scanned = {}
+            self._marginals = {}
+        return self._scan_cached(members)
+
+    def _scan_cached(self, members: Sequence[Member]):
         scanned = self._scanned
         todo = list(dict.fromkeys(m for m in members if m not in scanned))
         self._scan_parts(todo, self._references)

@@ -7,6 +7,7 @@ picks, and two runs never share anything.  Calls never modify their input state.
 
 from __future__ import annotations
 
+import math
 import random
 from typing import Any, Sequence
 
@@ -17,44 +18,96 @@ from .behaviour import Behaviours, Member
 from .deap_trees import GenomeTrees, TreeConverter
 from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
 from .fitness import nearest_pick
-from .forest import Forest
-from .operators import make_toolbox
+from .guidance import Posterior
+from .forest import CONSTANT, Forest
+from .operators import make_toolbox, round_constant
 from .params import Params
 from .samples import samples_for
-from .showcase import Showcase, choose_nine
-from .state import State
+from .showcase import DEAD_REACH, Showcase, choose_diverse, choose_nine
+from .state import Round, State
+from .strategies import Strategy, strategy_for
+from .tidy import Tidy
+from .tuning import _unwrap, affine_fits, assemble, fit_constants, fitted_member
 
 MAX_GENERATIONS = 1000
 # Fresh random individuals tried when the population cannot fill the showcase.
 MAX_FRESH_TRIES = 500
+# Step size (strategies with fine mutation): where it starts, how it follows the
+# picks, its bounds.
+INITIAL_STEP = 0.3
+STEP_SHRINK = 0.6  # the same pick again: nothing shown was better
+STEP_GROW = 1.25  # a new pick: steps of this size work
+STEP_RANGE = (0.03, 1.0)
+STEP_RESTART = 0.6
+# Of the offspring that subtree mutation leaves alone: the share given a constant
+# mutation, and a point mutation (fine mutation only).
+CONSTANT_SHARE = 0.45
+POINT_SHARE = 0.25
+# The first population of a visible start: candidates drawn per accepted one at
+# most, evaluated this many at a time; the share of samples that may clamp.
+VISIBLE_TRIES = 20
+GENTLE_SHARE = 1 / 3  # of them scaled down by a factor drawn from GENTLE_SCALE
+GENTLE_SCALE = (0.15, 0.5)
+VISIBLE_BATCH = 64
+CLAMPED_SHARE = 0.1
+# Fresh individuals fitted to the pick each generation (strategies fitting constants).
+IMMIGRANTS = 8
+FITTED_KEPT = 16  # candidates whose fit is built and measured, the most promising
+# Mode axes: the closest offspring whose trees one assembled member chooses from.
+ASSEMBLED_FROM = 40
+# Earlier picks that survive unchanged (strategies that remember rounds).
+EARLIER_PICKS = 4
+# Additive steps (strategies with ``additive``): fresh terms tried, terms taken
+# from the offspring, signed multiples of the step length tried per term, and
+# how many of the best join the offspring.  Steps are relative to the pick's
+# displacement, never below VISIBLE_SPREAD model units root mean square.
+EXTEND_TERMS = 24
+EXTEND_BORROWED = 8
+EXTEND_FACTORS = (-2.0, -1.0, -0.5, 0.5, 1.0, 2.0)
+EXTENDED = 16
+EXTEND_PRODUCTS = 0.4  # the share of terms that multiply the pick (pick * g)
+VISIBLE_SPREAD = 0.2
+# Offspring fitted by Gauss-Newton per generation (the best after the affine fit).
+GAUSS_NEWTON_FITS = 1
 
 
 class _Run:
     """One call's working set: generator, toolbox, forest, behaviours."""
 
-    def __init__(self, params: Params, forest: Forest, random_state: tuple | None, model: Any):
+    def __init__(self, params: Params, forest: Forest, random_state: tuple | None, model: Any, strategy: Strategy):
         self.params = params
+        self.strategy = strategy
         self.width = MODES[params.mode]
         self.rng = random.Random(params.seed)
         if random_state is not None:
             self.rng.setstate(random_state)
-        self.toolbox = make_toolbox(params, self.rng)
+        self.toolbox = make_toolbox(params, self.rng, strategy)
         self.forest = forest
         self.converter = TreeConverter(forest)
-        samples = samples_for(params, _checked_model(model))
+        samples = samples_for(strategy, _checked_model(model))
         self.behaviours = Behaviours(forest, samples, params.mode, params.max_displacement)
+        self._tidy: Tidy | None = None
+        self._tidy_below = len(forest)  # what earlier steps stored was tidied then
+        self._scores: dict[Member, tuple[float, float]] = {}
 
     def fresh_member(self) -> Member:
         return tuple(self.converter.root(self.toolbox.tree()) for _ in range(self.width))
 
-    def vary(self, parents: list[Member]) -> list[Member]:
+    def vary(self, parents: list[Member], step_size: float = INITIAL_STEP) -> tuple[list[Member], list[bool]]:
         """DEAP's varAnd: pairs cross with probability ``crossover``, then each
         mutates with probability ``mutation``; untouched ones are copies.  Every
-        operator's children go through the static height limit."""
+        operator's children go through the static height limit.
+
+        With fine mutation, of those subtree mutation leaves alone, a share gets a
+        constant mutation of ``step_size`` and a share a point mutation.  Also
+        returns which offspring changed shape (crossover, subtree or point)."""
         toolbox, rng, converter = self.toolbox, self.rng, self.converter
         heights = self.forest.heights
         height = lambda member: max(heights[root] for root in member)  # noqa: E731
         offspring = list(parents)
+        reshaped = [False] * len(offspring)
+        self.changed = [False] * len(offspring)
+        fine = self.strategy.fine_mutation
 
         def genome(member: Member) -> GenomeTrees:
             return GenomeTrees(converter.primitive_tree(root) for root in member)
@@ -67,15 +120,219 @@ class _Run:
                 pair = offspring[k - 1], offspring[k]
                 children = [roots(g) for g in toolbox.mate(genome(pair[0]), genome(pair[1]))]
                 offspring[k - 1], offspring[k] = toolbox.limit(children, pair, height)
+                reshaped[k - 1] = reshaped[k] = True
         for k in range(len(offspring)):
-            if rng.random() < self.params.mutation:
-                parent = offspring[k]
+            draw = rng.random()
+            parent = offspring[k]
+            if draw < self.params.mutation:
                 (child,) = [roots(g) for g in toolbox.mutate(genome(parent))]
-                (offspring[k],) = toolbox.limit([child], [parent], height)
-        return offspring
+                reshaped[k] = True
+            elif not fine:
+                continue
+            elif draw < self.params.mutation + CONSTANT_SHARE:
+                child = toolbox.mutate_constants(self.forest, parent, step_size)
+            elif draw < self.params.mutation + CONSTANT_SHARE + POINT_SHARE:
+                child = toolbox.mutate_point(self.forest, parent)
+                reshaped[k] = True
+            else:
+                continue
+            (offspring[k],) = toolbox.limit([child], [parent], height)
+            self.changed[k] = True
+        self.changed = [a or b for a, b in zip(self.changed, reshaped)]
+        return offspring, reshaped
+
+    def fit(self, offspring: list[Member], reshaped: list[bool], picks: list[Member]) -> list[Member]:
+        """Constants fitted to the (first) pick: offspring
+        that changed shape, and IMMIGRANTS fresh individuals, each get a scale
+        and an offset per tree (kept where closer); the closest few then get
+        Gauss-Newton steps on all their constants; immigrants replace the worst
+        offspring they beat.  In mode axes one more member takes the best tree
+        for each component (tuning.assemble)."""
+        behaviours, digits = self.behaviours, self.strategy.digits
+        reference = behaviours.features(picks[0]).astype(np.float64)
+
+        def distances(ms: list[Member]) -> np.ndarray:
+            rows = behaviours.batch(ms)[0]
+            return np.einsum("ij,ij->i", rows, rows) - 2.0 * (rows @ reference) + float(reference @ reference)
+
+        pick_set = set(picks)
+        todo = [m for m in dict.fromkeys(m for m, changed in zip(offspring, reshaped) if changed) if m not in pick_set]
+        immigrants = [m for m in dict.fromkeys(self._rooted_member() for _ in range(IMMIGRANTS)) if m not in pick_set]
+        candidates = todo + [m for m in immigrants if m not in set(todo)]
+        if not candidates:
+            return offspring
+        scales = [[] for _ in candidates]
+        explained = np.zeros(len(candidates))
+        for component in range(self.width):
+            roots = [m[component] for m in candidates]
+            inner = [_unwrap(self.forest, r) for r in roots]
+            a, b, _, part = affine_fits(behaviours, inner, reference, component, self.width)
+            explained += part
+            for k in range(len(candidates)):
+                scales[k].append((a[k], b[k]))
+        # Only the most promising are built and measured: the fit predicts them.
+        promising = np.argsort(-explained, kind="stable")[:FITTED_KEPT].tolist()
+        candidates = [candidates[k] for k in promising]
+        fitted = self.tidy([fitted_member(behaviours, candidates[j], scales[k], digits) for j, k in enumerate(promising)])
+        before, after = distances(candidates), distances(fitted)
+        heights, limit = self.forest.heights, self.params.height_limit
+        best = {}
+        for member, new, old, fresh in zip(candidates, fitted, before, after):
+            fits = max(heights[r] for r in new) <= limit
+            best[member] = (new, fresh) if fits and fresh < old else (member, old)
+        for member in sorted(best, key=lambda m: best[m][1])[:GAUSS_NEWTON_FITS]:
+            current, gap = best[member]
+            tuned = self.tidy([fit_constants(behaviours, current, reference, digits)])[0]
+            if max(heights[r] for r in tuned) <= limit:
+                best[member] = (tuned, gap)
+        out = [best[m][0] if m in best else m for m in offspring]
+        # Immigrants in place of the worst offspring they beat.
+        incoming = sorted((best[m][1], best[m][0]) for m in immigrants if m in best)
+        if incoming:
+            current = distances(out)
+            worst = np.argsort(current)[::-1]
+            for (gap, member), slot in zip(incoming, worst):
+                if gap < current[slot]:
+                    out[slot] = member
+        if self.width > 1:
+            closest = [out[k] for k in np.argsort(distances(out))[:ASSEMBLED_FROM]]
+            assembled = assemble(behaviours, closest + picks, reference, digits)
+            if assembled is not None and max(heights[r] for r in assembled) <= limit:
+                out[int(np.argmax(distances(out)))] = self.tidy([assembled])[0]
+        return out
+
+    def extend(self, offspring: list[Member], picks: list[Member], posterior: Posterior | None, size: float):
+        """Additive steps from the pick: ``pick + c * g`` for fresh small trees g
+        (and the population's own trees), c chosen among a few signed sizes by
+        what all the remembered rounds say (the posterior), the step's length
+        ``size`` times the size of the pick's displacement.  Displacements add, so this is
+        forward stagewise regression by comparisons: each pick keeps the term
+        that brought the shape closer.  The best EXTENDED replace the offspring
+        the posterior likes least."""
+        forest, behaviours, rng = self.forest, self.behaviours, self.rng
+        pick = picks[0]
+        ready = posterior is not None and posterior.ready
+        if ready:
+            extent = posterior.extent
+        else:
+            features = behaviours.features(pick)
+            extent = max(float(features @ features), VISIBLE_SPREAD**2 * behaviours.size)
+        length = size * math.sqrt(extent)  # relative to the pick's own displacement
+        terms = list(dict.fromkeys(self.converter.root(self.toolbox.tree()) for _ in range(EXTEND_TERMS)))
+        pool = [root for member in offspring for root in member]
+        terms += [pool[rng.randrange(len(pool))] for _ in range(EXTEND_BORROWED)] if pool else []
+        limit = self.params.height_limit
+        proposals: list[Member] = []
+        for term in terms:
+            component = rng.randrange(self.width)
+            base = pick[component]
+            if rng.random() < EXTEND_PRODUCTS and forest.nodes[base][0] != CONSTANT:
+                # pick * (1 + c g): a term that scales the pick where g is large.
+                term = forest.node(("mul", base, term))
+            if max(forest.heights[base], forest.heights[term] + 1) + 1 > limit:
+                continue
+            values = behaviours.tree_values(term)
+            norm = float(np.sqrt(values @ values))
+            if not norm > 1e-9:
+                continue
+            unit = length / norm * (math.sqrt(self.width) if self.width > 1 else 1.0)
+            factors = EXTEND_FACTORS if ready else (rng.choice((-1.0, 1.0)) * rng.choice(EXTEND_FACTORS[3:]),)
+            for factor in factors:
+                c = round_constant(unit * factor, self.strategy.digits)
+                if c == 0.0:
+                    continue
+                root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
+                proposals.append(pick[:component] + (root,) + pick[component + 1 :])
+        proposals = [m for m in dict.fromkeys(self.tidy(proposals)) if max(forest.heights[r] for r in m) <= limit]
+        if not proposals:
+            return offspring
+        if ready:
+            scores, _ = self.fitness(proposals, picks, posterior)
+            chosen = [proposals[k] for k in np.argsort(scores, kind="stable")[:EXTENDED]]
+        else:
+            chosen = proposals[:EXTENDED]
+        out = list(offspring)
+        if ready:
+            current, _ = self.fitness(out, picks, posterior)
+            slots = np.argsort(-current, kind="stable")[: len(chosen)]
+        else:
+            slots = rng.sample(range(len(out)), min(len(chosen), len(out)))
+        for slot, member in zip(slots, chosen):
+            out[int(slot)] = member
+        return out
+
+    def tidy(self, members: list[Member], changed: list[bool] | None = None) -> list[Member]:
+        """Constants folded and merged (tidy.py) when the strategy rounds
+        constants; only the ``changed`` ones (all without it): parents are tidy."""
+        if self.strategy.digits is None:
+            return members
+        if self._tidy is None:
+            self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below)
+        heights, limit = self.forest.heights, self.params.height_limit
+        out = []
+        for k, member in enumerate(members):
+            if changed is not None and not changed[k]:
+                out.append(member)
+                continue
+            tidied = self._tidy.member(member)
+            out.append(tidied if max(heights[r] for r in tidied) <= limit else member)
+        return out
+
+    def fitness(
+        self, members: list[Member], picks: list[Member], posterior: Posterior | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """(each member's score, smaller better; reach or None): with remembered
+        rounds, the negative log posterior of being the target (guidance.py);
+        else the distance to the nearest pick, as fitness.nearest_pick."""
+        if posterior is None or not posterior.ready or self.strategy.distance != "behaviour":
+            return nearest_pick(self.strategy.distance, self.behaviours, members, picks)
+        scores = self._scores
+        todo = [m for m in dict.fromkeys(members) if m not in scores]
+        for begin in range(0, len(todo), 64):
+            chunk = todo[begin : begin + 64]
+            features, finite = self.behaviours.batch(chunk)
+            reach = np.where(finite, np.abs(features).max(axis=1, initial=0.0), -1.0)
+            for member, score, r in zip(chunk, posterior.scores(features), reach):
+                scores[member] = (float(score), float(r))
+        pairs = [scores[m] for m in members]
+        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def showcase(self, members: list[Member], forced: list[int], ranked: Sequence[int], reach) -> Showcase:
-        return choose_nine(self.behaviours, members, forced, ranked, reach, self.params.shown)
+        choose = choose_diverse if self.strategy.showcase == "diverse" else choose_nine
+        return choose(self.behaviours, members, forced, ranked, reach, self.params.shown)
+
+    def visible_members(self, count: int) -> list[Member]:
+        """``count`` fresh individuals drawn towards visible, well-scaled
+        displacements: half get a sin or cos at the root (the paper: it keeps the
+        shape recognisable), and only those that change the shape visibly and stay
+        mostly inside the clamp are kept (fresh random ones if too few are)."""
+        out: list[Member] = []
+        tries = 0
+        while len(out) < count and tries < VISIBLE_TRIES * count:
+            batch = [self._rooted_member() for _ in range(VISIBLE_BATCH)]
+            tries += len(batch)
+            clamped, finite = self.behaviours.batch(batch)
+            motion = self.behaviours.motion(clamped)
+            for member, features, ok, moves in zip(batch, clamped, finite, motion):
+                if ok and moves >= 2 * DEAD_REACH and _well_scaled(features, self.params.max_displacement) \
+                        and len(out) < count:
+                    out.append(member)
+        return out + [self.fresh_member() for _ in range(count - len(out))]
+
+    def _rooted_member(self) -> Member:
+        roots = []
+        for _ in range(self.width):
+            root = self.converter.root(self.toolbox.tree())
+            draw = self.rng.random()
+            if draw < 0.5 and self.forest.heights[root] < self.params.height_limit:
+                root = self.forest.node(("sin" if draw < 0.25 else "cos", root))
+            roots.append(root)
+        if self.rng.random() < GENTLE_SHARE:
+            # A gentle version: a person may want the shape only a little deformed.
+            scale = self.forest.node((CONSTANT, round_constant(self.rng.uniform(*GENTLE_SCALE), 2)))
+            roots = [self.forest.node(("mul", scale, root)) if self.forest.heights[root] < self.params.height_limit
+                     else root for root in roots]  # fmt: skip
+        return tuple(roots)
 
     def fill(
         self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int
@@ -95,48 +352,82 @@ class _Run:
         return next_id
 
 
-def start(params: Params, model: Any = None) -> State:
-    """Generation 0: a random (half-and-half) population, and nine shown that differ."""
+def start(params: Params, model: Any = None, strategy: Strategy | None = None) -> State:
+    """Generation 0: a random (half-and-half) population, and nine shown that differ.
+
+    ``strategy`` (tests and benchmarks) overrides the one ``params.fitness`` names.
+    """
     if not isinstance(params, Params):
         raise InvalidParams("params", "expected Params (use Params.from_json)")
-    run = _Run(params, Forest(), None, model)
-    members = [run.fresh_member() for _ in range(params.population)]
+    strategy = strategy or strategy_for(params.fitness)
+    run = _Run(params, Forest(), None, model, strategy)
+    if strategy.visible_start:
+        members = run.visible_members(params.population)
+    else:
+        members = [run.fresh_member() for _ in range(params.population)]
     ids = [str(n) for n in range(params.population)]
     # Generation 0 has no fitness: the population is in random order already.
     showcase = run.showcase(members, [], range(len(members)), None)
     replaceable = [k for k in range(len(members)) if k not in set(showcase.chosen)]
     next_id = run.fill(showcase, members, ids, replaceable, len(members))
-    return _state(run, 0, members, ids, showcase, next_id, [], [])
+    return _state(run, 0, members, ids, showcase, next_id, [], [], None, [])
 
 
-def step(state: State, picks: Sequence[str], generations: int = 1, model: Any = None) -> State:
+def step(
+    state: State, picks: Sequence[str], generations: int = 1, model: Any = None, strategy: Strategy | None = None
+) -> State:
     """Breed ``generations`` generations against the same ``picks`` (ids on show).
 
     Fitness is the distance to the nearest pick; picks (and seeds waiting to be
     shown) survive unchanged; the rest are bred by tournament selection, one-point
-    crossover and uniform mutation under the static height limit.
+    crossover and mutation under the static height limit (strategies.py says
+    which mutations, and what else: fitted constants, the showcase).
+    ``strategy`` (tests and benchmarks) overrides the one ``params.fitness`` names.
     """
     if isinstance(generations, bool) or not isinstance(generations, int) or not 1 <= generations <= MAX_GENERATIONS:
         raise InvalidParams("generations", f"must be an integer in 1..{MAX_GENERATIONS}")
     picks = _checked_picks(state, picks)
     params = state.params
-    run = _Run(params, state.forest.copy(), state.random_state, model)
+    strategy = strategy or strategy_for(params.fitness)
+    run = _Run(params, state.forest.copy(), state.random_state, model, strategy)
     index = {ident: k for k, ident in enumerate(state.ids)}
-    keep_ids = list(dict.fromkeys(picks + state.pending_seeds))
+    forced_ids = list(dict.fromkeys(picks + state.pending_seeds))
+    pick_members = [state.members[index[i]] for i in picks]
+    step_size, rounds = _guidance(strategy, state, picks, pick_members)
+    size = INITIAL_STEP if step_size is None else step_size
+    posterior = Posterior(run.behaviours, rounds, size) if strategy.history else None
+    # Earlier picks survive too when the picks are remembered (not forced on show:
+    # they are shown again if the estimate says so, after a slip of the hand).
+    keep_ids = forced_ids + (_earlier_picks(state, rounds, set(forced_ids)) if strategy.history else [])
     keep = [state.members[index[i]] for i in keep_ids]
-    pick_members = keep[: len(picks)]
     members, ids = list(state.members), list(state.ids)
     next_id = state.next_id
     for _ in range(generations):
-        fitness, _ = nearest_pick(params.fitness, run.behaviours, members, pick_members)
+        fitness, _ = run.fitness(members, pick_members, posterior)
         count = max(0, params.population - len(keep))
-        parents = [members[k] for k in run.toolbox.select(fitness.tolist(), count)]
-        members = keep + run.vary(parents)
-        ids = keep_ids + [str(n) for n in range(next_id, next_id + count)]
-        next_id += count
-    fitness, reach = nearest_pick(params.fitness, run.behaviours, members, pick_members)
-    forced = list(range(len(keep)))
-    ranked = [k for k in np.argsort(fitness, kind="stable").tolist() if k >= len(keep)]
+        bred = count if strategy.bred_share >= 1 else max(1, round(count * strategy.bred_share))
+        # The rest survive unchanged, the best first (a steady-state GA when bred < count).
+        kept = set(keep_ids)
+        survivors = [k for k in np.argsort(fitness, kind="stable").tolist() if ids[k] not in kept][: count - bred]
+        parents = [members[k] for k in run.toolbox.select(fitness.tolist(), bred)]
+        offspring, reshaped = run.vary(parents, size)
+        offspring = run.tidy(offspring, run.changed)
+        if strategy.fit_constants:
+            offspring = run.fit(offspring, reshaped, pick_members)
+        if strategy.additive:
+            offspring = run.extend(offspring, pick_members, posterior, size)
+        members = keep + [members[k] for k in survivors] + offspring
+        ids = keep_ids + [ids[k] for k in survivors] + [str(n) for n in range(next_id, next_id + bred)]
+        next_id += bred
+    fitness, reach = run.fitness(members, pick_members, posterior)
+    forced = list(range(len(forced_ids)))
+    ranked = [k for k in np.argsort(fitness, kind="stable").tolist() if k >= len(forced)]
+    if strategy.history and len(keep_ids) > len(forced_ids) and len(rounds) > 1:
+        # The pick before this one heads the rest (so it stays in view unless it
+        # looks like a pick): one slip of the hand is one click to undo.
+        previous = keep_ids.index(keep_ids[len(forced_ids)])
+        if members[previous] in rounds[-2].picks:
+            ranked = [previous] + [k for k in ranked if k != previous]
     showcase = run.showcase(members, forced, ranked, reach)
     shown_set = set(showcase.chosen)
     replaceable = [k for k in ranked if k not in shown_set]
@@ -144,7 +435,47 @@ def step(state: State, picks: Sequence[str], generations: int = 1, model: Any = 
     shown_ids = {ids[k] for k in showcase.chosen}
     pending = [i for i in state.pending_seeds if i not in shown_ids]
     history = state.history + [{"generation": state.generation, "picks": picks, "generations": generations}]
-    return _state(run, state.generation + generations, members, ids, showcase, next_id, pending, history)
+    return _state(
+        run, state.generation + generations, members, ids, showcase, next_id, pending, history, step_size, rounds
+    )
+
+
+def _earlier_picks(state: State, rounds: list[Round], exclude: set[str]) -> list[str]:
+    """Ids of up to EARLIER_PICKS distinct earlier picks still in the population, newest first."""
+    where = {}
+    for ident, member in zip(state.ids, state.members):
+        where.setdefault(member, ident)
+    out: list[str] = []
+    for r in reversed(rounds[:-1]):
+        for member in r.picks:
+            ident = where.get(member)
+            if ident is not None and ident not in exclude and ident not in out:
+                out.append(ident)
+    return out[:EARLIER_PICKS]
+
+
+def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: list[Member]):
+    """(step size for this step, the rounds remembered after it).
+
+    The step size shrinks when the person picks again what they picked last time
+    (nothing shown was better: the steps were too big) and grows when they pick
+    something new, within STEP_RANGE.  Picked again at the smallest step, the
+    search is stuck where no small change helps: the step jumps to STEP_RESTART
+    (the nine then show bolder changes again)."""
+    size = INITIAL_STEP if state.step_size is None else state.step_size
+    if strategy.adaptive_step and state.rounds:
+        again = any(member in state.rounds[-1].picks for member in pick_members)
+        if again and size <= STEP_RANGE[0]:
+            size = STEP_RESTART
+        else:
+            size = min(max(size * (STEP_SHRINK if again else STEP_GROW), STEP_RANGE[0]), STEP_RANGE[1])
+    keep = max(strategy.history, 1 if strategy.adaptive_step else 0)
+    if not keep:
+        return (size if strategy.fine_mutation else None), []
+    index = {ident: k for k, ident in enumerate(state.ids)}
+    others = tuple(state.members[index[i]] for i in state.shown_ids if i not in picks)
+    rounds = (state.rounds + [Round(tuple(pick_members), others)])[-keep:]
+    return (size if strategy.fine_mutation else None), rounds
 
 
 def seed(state: State, genome: Genome) -> State:
@@ -175,15 +506,30 @@ def seed(state: State, genome: Genome) -> State:
     return State(
         params, state.generation, forest, state.ids + [ident], state.members + [member],
         shown, state.random_state, state.next_id + 1, pending, list(state.history),
+        state.step_size, list(state.rounds),
     )  # fmt: skip
 
 
-def _state(run: _Run, generation, members, ids, showcase: Showcase, next_id, pending, history) -> State:
-    # Keep only the nodes the population reaches: the state's JSON stays small.
-    forest, mapping = run.forest.compact(root for member in members for root in member)
-    members = [tuple(mapping[r] for r in member) for member in members]
+def _state(
+    run: _Run, generation, members, ids, showcase: Showcase, next_id, pending, history, step_size, rounds
+) -> State:
+    # Keep only the nodes the population (and the remembered rounds) reach: the
+    # state's JSON stays small.
+    remembered = [m for r in rounds for m in r.members()]
+    forest, mapping = run.forest.compact(root for member in members + remembered for root in member)
+    remap = lambda member: tuple(mapping[r] for r in member)  # noqa: E731
+    members = [remap(member) for member in members]
+    rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others))) for r in rounds]
     shown_ids = [ids[k] for k in showcase.chosen]
-    return State(run.params, generation, forest, ids, members, shown_ids, run.rng.getstate(), next_id, pending, history)
+    return State(
+        run.params, generation, forest, ids, members, shown_ids, run.rng.getstate(), next_id, pending, history,
+        step_size, rounds,
+    )  # fmt: skip
+
+
+def _well_scaled(features: np.ndarray, limit: float) -> bool:
+    """On screen: clamped at no more than CLAMPED_SHARE of the samples."""
+    return float(np.mean(np.abs(features) >= limit)) <= CLAMPED_SHARE
 
 
 def _checked_picks(state: State, picks: Sequence[str]) -> list[str]:

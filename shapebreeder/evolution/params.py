@@ -1,4 +1,11 @@
-"""Parameters of one run of the interactive GA, validated, with the paper's defaults."""
+"""Parameters of one run of the interactive GA, validated.
+
+The defaults are the paper's (tournament 3, crossover 0.5, mutation 0.1, initial
+depth 1-4, height limit 17) but for two, chosen by measuring with a simulated
+person (bench/simulated_user.py, docs/evolution.md): ``fitness`` is ``guided``
+and ``population`` 300.  The paper's configuration is
+``{"fitness": "paper", "population": 100}``.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +16,9 @@ from typing import Any
 
 from ..expr.tree import MAX_DEPTH, MODES
 from .errors import InvalidParams
+from .strategies import STRATEGIES
 
-FITNESS_METHODS = ("paper", "model", "tree")
+FITNESS_METHODS = tuple(STRATEGIES)  # "guided", "paper", "model", "tree": strategies.py
 MAX_SEED = 2**63 - 1
 
 
@@ -23,7 +31,7 @@ class Params:
     (the evolution never reads it; it travels with the parameters).
     """
 
-    population: int = 100
+    population: int = 300
     shown: int = 9
     mode: str = "uniform"
     crossover: float = 0.5
@@ -31,7 +39,7 @@ class Params:
     init_depth: tuple[int, int] = (1, 4)
     height_limit: int = MAX_DEPTH
     tournament: int = 3
-    fitness: str = "paper"
+    fitness: str = "guided"
     seed: int = 0
     max_displacement: float = 5.0
     model_id: str | int | None = None

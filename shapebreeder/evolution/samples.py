@@ -13,13 +13,18 @@ import numpy as np
 
 from ..expr.numeric import grid_variables
 from ..expr.primitives import VARIABLES
-from .params import Params
+from .strategies import Strategy
 
 DTYPE = np.float32
 GRID_STEPS = 10  # 10 values each of x, y, z, t: the paper's 10,000 points
 GRID_RANGE = (-10.0, 10.0)
 MODEL_TIMES = (0.0, 1.5, 3.0)
 MAX_MODEL_SAMPLES = 10_000  # vertices x times, the paper's budget of points
+# Strategy samples "loop": the front end loops time over [-10, 10]; four times
+# spread over that loop, 1,000 vertices each (a human's shape is well drawn by
+# 1,000 of its vertices, and fitting costs in proportion).
+LOOP_TIMES = (-7.5, -2.5, 2.5, 7.5)
+LOOP_SAMPLES = 4_000
 
 
 @dataclass(frozen=True)
@@ -67,9 +72,11 @@ def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SA
     return Samples(variables, (len(index), len(times)), unit)
 
 
-def samples_for(params: Params, model: Any = None) -> Samples:
-    """The points behaviour is measured on: the model's when the run's fitness is
-    ``model`` or ``tree`` and a model is given, the paper's grid otherwise."""
-    if model is not None and params.fitness in ("model", "tree"):
-        return model_samples(model)
-    return paper_grid()
+def samples_for(strategy: Strategy, model: Any = None) -> Samples:
+    """The points behaviour is measured on: the strategy's (see strategies.py),
+    the paper's grid when there is no model."""
+    if model is None or strategy.samples == "grid":
+        return paper_grid()
+    if strategy.samples == "loop":
+        return model_samples(model, LOOP_TIMES, LOOP_SAMPLES)
+    return model_samples(model, MODEL_TIMES)

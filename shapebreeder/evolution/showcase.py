@@ -4,10 +4,13 @@ The picks come first (the person's own choices stay in view), then seeds waiting
 to be shown, then the best of the rest by fitness, skipping
 
 - dead individuals: largest |displacement| over the samples below
-  ``DEAD_REACH`` = 0.05, or not finite at some sample (the shader zeroes a
+  ``DEAD_REACH`` = 0.05, or a static rigid shift (``Behaviours.motion``: every
+  component stays within DEAD_REACH of one value: the whole model moves and its
+  shape does not change), or not finite at some sample (the shader zeroes a
   non-finite displacement, so those vertices snap back and the surface tears);
 - look-alikes: an individual whose displacement differs from one already shown by
-  less than ``SAME_BEHAVIOUR`` = 0.05 at every sample (max-abs difference).
+  less than ``SAME_BEHAVIOUR`` = 0.05 at every sample (max-abs difference); the
+  showcase keeps a margin and shows only cells ``APART`` = 0.075 apart.
 
 Why 0.05 for both: models are normalised to a largest extent of 10 units, and a
 cell of the grid is about 300 px across, so 0.05 units is 0.5% of the model, about
@@ -29,6 +32,12 @@ from .behaviour import Behaviours, Member
 
 DEAD_REACH = 0.05
 SAME_BEHAVIOUR = 0.05
+# What the showcase asks of two cells it shows: apart by half as much again.
+# Its samples are some of the vertices at a few times, the person sees every
+# vertex over the whole time loop; with the margin, cells distinct here stay
+# distinct at the times and vertices between (bench/simulated_user.py checks on
+# its own, denser ones).
+APART = 1.5 * SAME_BEHAVIOUR
 # Candidates whose displacements are computed before giving up on the population
 # (the engine then shows fresh random individuals instead).
 MAX_EXAMINED = 300
@@ -55,24 +64,42 @@ class Showcase:
 
     def offer(self, index: int, member: Member, reach: float | None = None) -> bool:
         """Show ``member`` if it is live and unlike every one shown; say whether."""
-        if self.full or member in self._members:
+        if self.full:
             return False
-        if reach is not None and reach < DEAD_REACH:
-            return False
-        self.examined += 1
-        clamped, finite = self.behaviours.batch([member])
-        features = clamped[0]
-        if not finite[0] or float(np.abs(features).max(initial=0.0)) < DEAD_REACH:
-            return False
-        if len(self._features) and float(np.abs(self._features - features).max(axis=1).min()) < SAME_BEHAVIOUR:
+        features = self.admissible(member, reach)
+        if features is None:
             return False
         self._accept(index, member, features)
         return True
+
+    def admissible(self, member: Member, reach: float | None = None) -> np.ndarray | None:
+        """``member``'s features if it is live and unlike every one shown, else None."""
+        if member in self._members or (reach is not None and reach < DEAD_REACH):
+            return None
+        self.examined += 1
+        clamped, finite = self.behaviours.batch([member])
+        features = clamped[0]
+        if not finite[0] or float(self.behaviours.motion(features)[0]) < DEAD_REACH:
+            return None
+        if len(self._features) and not unlike(self._features, features):
+            return None
+        return features
+
+    @property
+    def features(self) -> np.ndarray:
+        """Features of the chosen, one row each."""
+        return self._features
 
     def _accept(self, index: int, member: Member, features: np.ndarray) -> None:
         self.chosen.append(index)
         self._members.add(member)
         self._features = np.vstack([self._features, features[None, :]])
+
+
+def unlike(shown: np.ndarray, features: np.ndarray) -> bool:
+    """Whether ``features`` differs from every row of ``shown`` by APART
+    somewhere (max-abs difference)."""
+    return not len(shown) or float(np.abs(shown - features).max(axis=1).min()) >= APART
 
 
 def choose_nine(
@@ -96,3 +123,126 @@ def choose_nine(
             break
         showcase.offer(index, members[index], None if reach is None else float(reach[index]))
     return showcase
+
+
+def choose_diverse(
+    behaviours: Behaviours,
+    members: list[Member],
+    forced: Iterable[int],
+    ranked: Iterable[int],
+    reach: np.ndarray | None,
+    count: int = 9,
+    pool: int = 0,
+) -> Showcase:
+    """Forced indices first, then one individual from each cluster of the best
+    ``pool`` live, distinct candidates of ``ranked``: the nine show different
+    directions, not nine shades of the best.
+
+    Clusters: as many as there are free cells, by k-means over the candidates'
+    displacements (farthest-point start away from the forced, a few Lloyd
+    rounds); each cluster shows its best-ranked member.  The result may be short
+    of ``count``, as with ``choose_nine``.
+    """
+    showcase = Showcase(behaviours, count)
+    for index in forced:
+        if showcase.full:
+            break
+        showcase.force(index, members[index])
+    slots = count - len(showcase.chosen)
+    pool = pool or DIVERSE_POOL * max(1, slots)
+    candidates: list[int] = []
+    rows = np.empty((pool, behaviours.size), dtype=np.float32)
+    seen = set(showcase._members)
+    ranked = iter(ranked)
+    while slots > 0 and len(candidates) < pool and showcase.examined < MAX_EXAMINED:
+        batch = []
+        for index in ranked:
+            member = members[index]
+            if member in seen or (reach is not None and reach[index] < DEAD_REACH):
+                continue
+            seen.add(member)
+            batch.append(index)
+            if len(batch) == CHUNK:
+                break
+        if not batch:
+            break
+        showcase.examined += len(batch)
+        clamped, finite = behaviours.batch([members[k] for k in batch])
+        live = finite & (behaviours.motion(clamped) >= DEAD_REACH)
+        for index, features, ok in zip(batch, clamped, live):
+            if not ok or len(candidates) >= pool:
+                continue
+            if _alike_any(showcase.features, features) or _alike_any(rows[: len(candidates)], features):
+                continue
+            rows[len(candidates)] = features
+            candidates.append(index)
+    rows = rows[: len(candidates)]
+    if len(candidates) <= slots:
+        for index, features in zip(candidates, rows):
+            showcase._accept(index, members[index], features)
+        return showcase
+    points = np.stack(rows).astype(np.float64)
+    labels = _clusters(points, showcase.features.astype(np.float64), slots)
+    accepted = set()
+    for cluster in range(slots):
+        for position in np.flatnonzero(labels == cluster):  # ranked order: best first
+            if not _alike_any(showcase.features, rows[position]):
+                showcase._accept(candidates[position], members[candidates[position]], rows[position])
+                accepted.add(position)
+                break
+    for position, index in enumerate(candidates):  # a cluster whose members all looked alike to others
+        if showcase.full:
+            break
+        if position not in accepted and not _alike_any(showcase.features, rows[position]):
+            showcase._accept(index, members[index], rows[position])
+    return showcase
+
+
+CHUNK = 32  # candidates evaluated at once
+
+
+def _alike_any(shown: np.ndarray, features: np.ndarray) -> bool:
+    """Whether some row of ``shown`` is a look-alike of ``features`` (max-abs
+    difference below APART).  A root-mean-square difference of at least
+    APART rules a row out at the cost of a dot product (with a margin
+    for float32 rounding); the rest are compared exactly."""
+    if not len(shown):
+        return False
+    squares = np.einsum("ij,ij->i", shown, shown) - 2.0 * (shown @ features) + float(features @ features)
+    close = squares < APART**2 * features.size * 1.01 + 1e-3
+    return bool(close.any()) and float(np.abs(shown[close] - features).max(axis=1).min()) < APART
+
+
+DIVERSE_POOL = 3  # candidates per free cell
+LLOYD_ROUNDS = 4
+
+
+def _clusters(points: np.ndarray, anchors: np.ndarray, k: int) -> np.ndarray:
+    """k-means labels of ``points``: farthest-point start (from ``anchors``, the
+    cells already shown, and from each other), then Lloyd rounds."""
+    squares = np.einsum("ij,ij->i", points, points)
+
+    def distances(centres: np.ndarray) -> np.ndarray:
+        cross = np.einsum("ij,kj->ik", points, centres)
+        return np.maximum(squares[:, None] - 2 * cross + np.einsum("ij,ij->i", centres, centres)[None, :], 0.0)
+
+    nearest = distances(anchors).min(axis=1) if len(anchors) else np.full(len(points), np.inf)
+    chosen = []
+    for _ in range(k):
+        # The first pick with no anchors: the best-ranked candidate.
+        pick = int(np.argmax(nearest)) if np.isfinite(nearest).any() else 0
+        chosen.append(pick)
+        nearest = np.minimum(nearest, distances(points[pick : pick + 1])[:, 0])
+        nearest[chosen] = -1.0
+    centres = points[chosen]
+    labels = distances(centres).argmin(axis=1)
+    for _ in range(LLOYD_ROUNDS):
+        for cluster in range(k):
+            mine = labels == cluster
+            if mine.any():
+                centres[cluster] = points[mine].mean(axis=0)
+        fresh = distances(centres).argmin(axis=1)
+        if np.array_equal(fresh, labels):
+            break
+        labels = fresh
+    return labels

@@ -33,6 +33,17 @@ class Individual:
         return {"id": self.id, "genome": self.genome.to_json()}
 
 
+@dataclass(frozen=True)
+class Round:
+    """One past step as the person saw it: what they picked, and the rest shown."""
+
+    picks: tuple[Member, ...]
+    others: tuple[Member, ...]
+
+    def members(self) -> tuple[Member, ...]:
+        return self.picks + self.others
+
+
 @dataclass
 class State:
     """Everything a step needs.  Treat as immutable: start/step/seed return new ones."""
@@ -47,6 +58,10 @@ class State:
     next_id: int
     pending_seeds: list[str] = field(default_factory=list)
     history: list[dict] = field(default_factory=list)
+    # What strategies that learn from the picks remember (strategies.py): the
+    # step size, and the last few rounds, newest last.  Older states have none.
+    step_size: float | None = None
+    rounds: list[Round] = field(default_factory=list)
 
     # --- reading ----------------------------------------------------------------
 
@@ -84,6 +99,12 @@ class State:
             "next_id": self.next_id,
             "random": {"version": version, "internal": list(internal), "gauss": gauss},
             "history": [dict(entry) for entry in self.history],
+            "guidance": {
+                "step_size": self.step_size,
+                "rounds": [
+                    {"picks": [list(m) for m in r.picks], "others": [list(m) for m in r.others]} for r in self.rounds
+                ],
+            },
         }
 
     @classmethod
@@ -129,4 +150,25 @@ class State:
         if type(generation) is not int or type(next_id) is not int or generation < 0:
             raise InvalidState("generation and next_id must be integers")
         history = [dict(entry) for entry in raw["history"]]
-        return cls(params, generation, forest, ids, members, shown, random_state, next_id, pending, history)
+        guidance = raw.get("guidance") or {}
+        step_size = guidance.get("step_size")
+        if step_size is not None and (type(step_size) not in (int, float) or not 0 < step_size < 1e3):
+            raise InvalidState("guidance step_size must be a positive number")
+        rounds = []
+        for entry in guidance.get("rounds", []):
+            picks, others = (tuple(_member(roots, width, len(forest)) for roots in entry[k]) for k in ("picks", "others"))
+            rounds.append(Round(picks, others))
+        return cls(
+            params, generation, forest, ids, members, shown, random_state, next_id, pending, history,
+            None if step_size is None else float(step_size), rounds,
+        )  # fmt: skip
+
+
+def _member(roots: Any, width: int, nodes: int) -> Member:
+    if (
+        not isinstance(roots, list)
+        or len(roots) != width
+        or any(type(r) is not int or not 0 <= r < nodes for r in roots)
+    ):
+        raise InvalidState("guidance roots do not match the node table")
+    return tuple(roots)

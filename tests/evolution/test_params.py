@@ -3,11 +3,12 @@ import pytest
 from shapebreeder.evolution import InvalidParams, Params
 
 
-def test_defaults_are_the_papers():
+def test_defaults_are_the_papers_but_fitness_and_population():
+    # guided at 300: what the simulated person reached the target with soonest (docs/evolution.md).
     params = Params.from_json({"seed": 5}).to_json()
     assert params == {
-        "population": 100, "shown": 9, "mode": "uniform", "crossover": 0.5, "mutation": 0.1,
-        "init_depth": [1, 4], "height_limit": 17, "tournament": 3, "fitness": "paper", "seed": 5,
+        "population": 300, "shown": 9, "mode": "uniform", "crossover": 0.5, "mutation": 0.1,
+        "init_depth": [1, 4], "height_limit": 17, "tournament": 3, "fitness": "guided", "seed": 5,
         "max_displacement": 5.0, "model_id": None,
     }  # fmt: skip
 

@@ -1,0 +1,125 @@
+"""Tidying trees so their equations read well: ``0.37 * sin(x)``, not
+``3.59 * (0.103 * sin(x))`` or ``sqrt(cos(floor(sin(-1.47)))) * x``.
+
+``Tidy(forest, digits).root(ident)`` rewrites a tree bottom-up:
+
+- a function of constants only becomes one constant (evaluated with the primitive
+  table's own numpy function, in float32 as the shader would);
+- nested scales and offsets merge: ``a * (b * g)`` is ``(a b) * g``,
+  ``(g + a) + b`` is ``g + (a + b)``, ``a * (g + b)`` is ``a * g + a b``,
+  ``a * -g`` is ``(-a) * g``, ``-(-g)`` is ``g``, ``1 * g`` and ``g + 0`` are ``g``;
+
+and rounds every constant it makes to ``digits`` significant digits.  The
+displacement changes only by that rounding (and where a product saturates), so
+the engine tidies offspring before measuring them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..expr.primitives import PRIMITIVES
+from .forest import CONSTANT, Forest
+from .operators import round_constant
+
+
+class Tidy:
+    """Tidied ids of one forest's trees, memoised per node."""
+
+    def __init__(self, forest: Forest, digits: int | None, tidy_below: int = 0):
+        """Nodes with ids below ``tidy_below`` are taken as tidy already (the
+        engine passes the size of the forest it was handed: what an earlier step
+        stored was tidied then), so only new nodes are looked at."""
+        self.forest = forest
+        self.digits = digits
+        self.tidy_below = tidy_below
+        self._done: dict[int, int] = {}
+
+    def member(self, member: tuple[int, ...]) -> tuple[int, ...]:
+        return tuple(self.root(root) for root in member)
+
+    def root(self, ident: int) -> int:
+        done = self._done
+        if ident < self.tidy_below:
+            return ident
+        if ident in done:
+            return done[ident]
+        nodes = self.forest.nodes
+        below = self.tidy_below
+        # Children before parents: ids ascend from the leaves.
+        order, stack, seen = [], [ident], set()
+        while stack:
+            node = stack.pop()
+            if node < below:
+                done[node] = node
+                continue
+            if node in seen or node in done:
+                continue
+            seen.add(node)
+            order.append(node)
+            key = nodes[node]
+            if len(key) > 1 and key[0] != CONSTANT:
+                stack.extend(key[1:])
+        for node in sorted(order):
+            key = nodes[node]
+            if len(key) == 1 or key[0] == CONSTANT:
+                done[node] = node
+            else:
+                done[node] = self._rewrite(key[0], [done[c] for c in key[1:]])
+        return done[ident]
+
+    # --- rules --------------------------------------------------------------------
+
+    def _constant(self, ident: int) -> float | None:
+        key = self.forest.nodes[ident]
+        return key[1] if key[0] == CONSTANT else None
+
+    def _make_constant(self, value: float) -> int:
+        return self.forest.node((CONSTANT, round_constant(float(value), self.digits)))
+
+    def _rewrite(self, name: str, children: list[int]) -> int:
+        forest = self.forest
+        values = [self._constant(c) for c in children]
+        if all(v is not None for v in values):
+            with np.errstate(all="ignore"):
+                folded = float(PRIMITIVES[name].numpy(*(np.float32(v) for v in values)))
+            if np.isfinite(folded) and abs(folded) <= 1e6:
+                return self._make_constant(folded)
+        if name == "neg":
+            inner = forest.nodes[children[0]]
+            if inner[0] == "neg":
+                return inner[1]
+        if name == "mul":
+            scale, other = (values[0], children[1]) if values[0] is not None else (values[1], children[0])
+            if scale is not None:
+                if scale == 1.0:
+                    return other
+                inner = forest.nodes[other]
+                if inner[0] == "mul":
+                    inner_values = [self._constant(c) for c in inner[1:]]
+                    for k in (0, 1):
+                        if inner_values[k] is not None:
+                            return self._rewrite("mul", [self._make_constant(scale * inner_values[k]), inner[2 - k]])
+                if inner[0] == "neg":
+                    return self._rewrite("mul", [self._make_constant(-scale), inner[1]])
+                if inner[0] == "add":
+                    inner_values = [self._constant(c) for c in inner[1:]]
+                    for k in (1, 0):
+                        if inner_values[k] is not None:
+                            # c (g + d) = c g + c d: scales and offsets stay outermost.
+                            scaled = self._rewrite("mul", [self._make_constant(scale), inner[2 - k]])
+                            return self._rewrite("add", [scaled, self._make_constant(scale * inner_values[k])])
+                return forest.node(("mul", self._make_constant(scale), other))
+        if name == "add":
+            offset, other = (values[1], children[0]) if values[1] is not None else (values[0], children[1])
+            if offset is not None:
+                if offset == 0.0:
+                    return other
+                inner = forest.nodes[other]
+                if inner[0] == "add":
+                    inner_values = [self._constant(c) for c in inner[1:]]
+                    for k in (1, 0):
+                        if inner_values[k] is not None:
+                            return self._rewrite("add", [inner[2 - k], self._make_constant(offset + inner_values[k])])
+                return forest.node(("add", other, self._make_constant(offset)))
+        return forest.node((name, *children))

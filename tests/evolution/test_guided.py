@@ -1,0 +1,206 @@
+"""The guided strategy: diverse showcase, step size, the target estimate, state."""
+
+import json
+
+import numpy as np
+import pytest
+
+from shapebreeder.evolution import Params, State, start, step
+from shapebreeder.evolution.behaviour import Behaviours
+from shapebreeder.evolution.forest import Forest
+from shapebreeder.evolution.guidance import Posterior
+from shapebreeder.evolution.samples import model_samples
+from shapebreeder.evolution.showcase import DEAD_REACH, SAME_BEHAVIOUR, choose_diverse
+from shapebreeder.evolution.state import Round
+from shapebreeder.evolution.strategies import GUIDED, STRATEGIES, Strategy, strategy_for
+from shapebreeder.expr.parse import parse
+
+from .conftest import small_params, sphere_model
+
+
+def guided_params(**overrides) -> Params:
+    return small_params(fitness="guided", **overrides)
+
+
+def model_behaviours(mode="uniform"):
+    forest = Forest()
+    return forest, Behaviours(forest, model_samples(sphere_model(300)), mode, 5.0)
+
+
+def add(forest, *texts):
+    return [(forest.add(parse(text)),) for text in texts]
+
+
+def assert_live_and_distinct(behaviours, members):
+    rows, finite = behaviours.batch(members)
+    assert finite.all()
+    assert (np.abs(rows).max(axis=1) >= DEAD_REACH).all()
+    for k in range(len(rows)):
+        for j in range(k):
+            assert np.abs(rows[k] - rows[j]).max() >= SAME_BEHAVIOUR
+
+
+def test_every_fitness_name_is_a_strategy():
+    assert set(STRATEGIES) == {"guided", "paper", "model", "tree"}
+    assert strategy_for("paper") == Strategy()  # the paper's way: every ingredient off
+    assert strategy_for("guided") is GUIDED
+
+
+def test_diverse_showcase_keeps_the_picks_and_shows_distinct_live_ones():
+    forest, behaviours = model_behaviours()
+    texts = ["0.5 * sin(x)", "0.51 * sin(x)", "0.52 * sin(x)", "0.001 * y", "x * 0.0"]
+    texts += [f"{0.1 * k:.1f} * sin(x) + {0.05 * k:.2f} * cos(y)" for k in range(1, 12)]
+    texts += ["cos(z)", "0.5 * t", "y * 0.3", "sin(x * y)", "ceil(z)", "0.4 * floor(x)"]
+    members = add(forest, *texts)
+    picks = [0, 17]
+    ranked = [k for k in range(len(members)) if k not in picks]
+    chosen = choose_diverse(behaviours, members, picks, ranked, None, 9).chosen
+    assert chosen[:2] == picks and len(chosen) == 9 and len(set(chosen)) == 9
+    assert 1 not in chosen and 2 not in chosen  # look like the pick 0.5 sin(x)
+    assert 3 not in chosen and 4 not in chosen  # dead
+    assert_live_and_distinct(behaviours, [members[k] for k in chosen[2:]] + [members[0]])
+
+
+def test_diverse_showcase_spreads_over_clusters():
+    forest, behaviours = model_behaviours()
+    # Three families, the best-ranked all from the first: best-of would show only it.
+    family = [f"{0.3 + 0.02 * k:.2f} * sin(x)" for k in range(12)]
+    family += [f"{0.3 + 0.02 * k:.2f} * cos(y)" for k in range(6)]
+    family += [f"{0.3 + 0.02 * k:.2f} * z" for k in range(6)]
+    members = add(forest, *family)
+    chosen = choose_diverse(behaviours, members, [], range(len(members)), None, 3, pool=len(members)).chosen
+    families = {k // 12 if k < 12 else 1 + (k - 12) // 6 for k in chosen}
+    assert families == {0, 1, 2}
+
+
+def test_guided_run_shows_nine_distinct_live_individuals_with_the_pick(model):
+    state = start(guided_params(), model=model)
+    behaviours = Behaviours(state.forest, model_samples(model, (-7.5, -2.5, 2.5, 7.5), 4000), "uniform", 5.0)
+    assert_live_and_distinct(behaviours, [state.members[state.ids.index(i)] for i in state.shown_ids])
+    for k in range(5):
+        pick = state.shown_ids[(k * 4) % 9]
+        state = step(state, [pick], model=model)
+        assert state.shown_ids[0] == pick and len(state.shown_ids) == 9
+        behaviours = Behaviours(state.forest, model_samples(model, (-7.5, -2.5, 2.5, 7.5), 4000), "uniform", 5.0)
+        assert_live_and_distinct(behaviours, [state.members[state.ids.index(i)] for i in state.shown_ids])
+
+
+def test_guided_runs_are_reproducible_from_the_seed(model):
+    def run():
+        state = start(guided_params(seed=5), model=model)
+        for k in range(4):
+            state = step(State.from_json(json.loads(json.dumps(state.to_json()))), [state.shown_ids[k % 3]], model=model)
+        return json.dumps(state.to_json())
+
+    assert run() == run()
+
+
+def test_guided_state_remembers_rounds_and_step_size(model):
+    state = start(guided_params(), model=model)
+    first = step(state, [state.shown_ids[2]], model=model)
+    assert first.step_size is not None and len(first.rounds) == 1
+    (picked,) = first.rounds[0].picks
+    assert first.forest.tree(picked[0]) == state.individual(state.shown_ids[2]).genome.trees[0]
+    assert len(first.rounds[0].others) == 8
+    again = step(first, [first.shown_ids[0]], model=model)  # the same pick: nothing better was shown
+    moved = step(first, [first.shown_ids[5]], model=model)  # something new: the steps work
+    assert again.step_size < first.step_size < moved.step_size
+    raw = json.loads(json.dumps(again.to_json()))
+    back = State.from_json(raw)
+    assert back.to_json() == again.to_json() and back.rounds == again.rounds
+    # States written before the guidance existed read back with none.
+    del raw["guidance"]
+    assert State.from_json(raw).rounds == [] and State.from_json(raw).step_size is None
+
+
+@pytest.mark.parametrize("mode", ["axes", "normal"])
+def test_guided_other_modes(mode, model):
+    state = start(guided_params(mode=mode), model=model)
+    for k in range(3):
+        state = step(state, [state.shown_ids[k]], model=model)
+    assert len(state.shown) == 9
+    assert State.from_json(json.loads(json.dumps(state.to_json()))).to_json() == state.to_json()
+
+
+def test_guided_without_a_model_uses_the_grid():
+    state = start(guided_params())
+    after = step(state, [state.shown_ids[3]])
+    assert after.shown_ids[0] == state.shown_ids[3] and len(after.shown) == 9
+
+
+def test_posterior_prefers_displacements_consistent_with_the_picks():
+    forest, behaviours = model_behaviours()
+    a, b, c, d = add(forest, "0.5 * sin(x)", "cos(y)", "0.4 * sin(x)", "0.9 * cos(y)")
+    rounds = [Round((a,), (b,)), Round((c,), (d,))]  # twice a sine over a cosine
+    posterior = Posterior(behaviours, rounds, 0.5)
+    near_sine, near_cosine = add(forest, "0.45 * sin(x)", "0.95 * cos(y)")
+    scores = posterior.scores(behaviours.batch([near_sine, near_cosine])[0])
+    assert scores[0] < scores[1]
+
+
+def test_a_slip_of_the_hand_is_one_click_from_undone(model):
+    state = start(guided_params(), model=model)
+    good = state.shown_ids[1]
+    state = step(state, [good], model=model)
+    state = step(state, [good], model=model)
+    slip = state.shown_ids[6]
+    after = step(state, [slip], model=model)
+    assert after.shown_ids[0] == slip and good in after.shown_ids
+
+
+@pytest.mark.parametrize("chooser", ["nine", "diverse"])
+def test_a_static_rigid_shift_is_dead_but_a_moving_one_and_an_inflation_are_not(chooser):
+    from shapebreeder.evolution.showcase import choose_nine
+
+    choose = choose_nine if chooser == "nine" else choose_diverse
+    forest, behaviours = model_behaviours()
+    members = add(forest, "0.8", "-1.5", "sin(t)", "0.5 * sin(x)")
+    chosen = choose(behaviours, members, [], range(len(members)), None, 9).chosen
+    assert sorted(chosen) == [2, 3]  # constants move the whole model and nothing of its shape
+    forest, axes = model_behaviours("axes")
+    members = [tuple(forest.add(parse(t)) for t in trees) for trees in (["0.5", "-0.3", "1.2"], ["0.5", "y", "1.2"])]
+    assert choose(axes, members, [], range(2), None, 9).chosen == [1]
+    forest, normal = model_behaviours("normal")
+    members = add(forest, "0.8")  # along the normals a constant inflates the model
+    assert choose(normal, members, [], range(1), None, 9).chosen == [0]
+
+
+def test_additive_steps_add_a_term_to_the_pick(model):
+    from shapebreeder.evolution.forest import CONSTANT
+
+    state = start(guided_params(), model=model)
+    for k in (1, 4):
+        state = step(state, [state.shown_ids[k]], model=model)
+    pick = state.shown_ids[2]
+    (root,) = state.members[state.ids.index(pick)]
+    after = step(state, [pick], model=model)
+    pick_tree = state.forest.tree(root)
+    extended = []
+    for (r,) in after.members:
+        key = after.forest.nodes[r]
+        if key[0] == "add" and after.forest.tree(key[1]) == pick_tree:
+            term = after.forest.nodes[key[2]]  # c * g (or c * g + d, tidied)
+            assert term[0] != CONSTANT
+            extended.append(r)
+    assert len(extended) >= 4
+    without = step(state, [pick], model=model, strategy=GUIDED.with_(additive=False))
+    assert not [r for (r,) in without.members if without.forest.nodes[r][0] == "add"
+                and without.forest.tree(without.forest.nodes[r][1]) == pick_tree]  # fmt: skip
+
+
+def test_fitting_drops_a_term_too_small_to_see():
+    from shapebreeder.evolution.tuning import fitted_member
+
+    forest, behaviours = model_behaviours()
+    (member,) = add(forest, "sin(x)")
+    (fitted,) = [fitted_member(behaviours, member, [(1e-17, 0.75)], 3)]
+    assert forest.tree(fitted[0]) == 0.75
+    (kept,) = [fitted_member(behaviours, member, [(0.01, 0.75)], 3)]
+    assert forest.tree(kept[0]) == ["add", ["mul", 0.01, ["sin", "x"]], 0.75]
+
+
+def test_the_defaults_are_the_guided_strategy_at_population_300():
+    params = Params.from_json({})
+    assert params.fitness == "guided" and params.population == 300
+    paper = Params.from_json({"fitness": "paper", "population": 100})
+    assert (paper.tournament, paper.crossover, paper.mutation, paper.init_depth) == (3, 0.5, 0.1, (1, 4))
