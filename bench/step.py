@@ -7,8 +7,12 @@ Run alone: ``.venv/bin/python bench/step.py`` (``--quick`` for a smoke run).
     of the 10 x 10 x 10 x 10 grid (the pick's values precomputed), DEAP's own
     selTournament / varAnd (cxOnePoint, mutUniform, staticLimit 17), and the
     offspring with invalid fitness evaluated the same way.
-(b) shapebreeder.evolution.step: the same step (score the population against
-    the pick, select, vary, score the offspring, choose the nine shown).
+(b) shapebreeder.evolution.step with ``fitness="paper"``: the same step (score
+    the population against the pick, select, vary, score the offspring, choose
+    the nine shown);
+(c) the default strategy, ``fitness="guided"`` (docs/evolution.md), as the API
+    runs it: on the default human model, after a few picks, so that it has
+    rounds to learn from, constants to fit and a step size.
 
 Both start from a population evolved for a few steps (the first generation's
 trees are smaller than later ones).  Every figure is the best of a few repeats:
@@ -27,12 +31,14 @@ import operator
 import random
 import sys
 import time
+from pathlib import Path
 
 from deap import base, creator, gp, tools
 
 from shapebreeder.evolution import Params, State, start, step
 from shapebreeder.evolution.engine import _Run
 from shapebreeder.evolution.fitness import nearest_pick
+from shapebreeder.evolution.strategies import strategy_for
 from shapebreeder.expr.primitives import PROTECTION_EPSILON
 
 STEP_RATIO_TARGET = 100.0
@@ -160,29 +166,37 @@ def prototype_step(pset, toolbox, population, sample: int | None) -> dict:
 # --- (b) the engine ------------------------------------------------------------
 
 
-def evolved_state(population: int, steps: int, seed: int = 7) -> State:
-    state = start(Params.from_json({"population": population, "seed": seed}))
+def evolved_state(population: int, steps: int, seed: int = 7, fitness: str = "paper", model=None) -> State:
+    state = start(Params.from_json({"population": population, "seed": seed, "fitness": fitness}), model=model)
     for _ in range(steps):
-        state = step(state, [state.shown_ids[1]])
+        state = step(state, [state.shown_ids[1]], model=model)
     return state
 
 
-def engine_breakdown(state: State, repeats: int) -> dict:
+def engine_breakdown(state: State, repeats: int, model=None) -> dict:
     pick = [state.shown_ids[1]]
-    whole = best_of(repeats, lambda: step(state, pick))
+    whole = best_of(repeats, lambda: step(state, pick, model=model))
     members = state.members
     pick_member = [state.members[state.ids.index(pick[0])]]
+    strategy = strategy_for(state.params.fitness)
 
     def evaluation():
-        run = _Run(state.params, state.forest.copy(), state.random_state, None)
-        nearest_pick("paper", run.behaviours, members, pick_member)
+        run = _Run(state.params, state.forest.copy(), state.random_state, model, strategy)
+        nearest_pick("behaviour", run.behaviours, members, pick_member)
 
     def variation():
-        run = _Run(state.params, state.forest.copy(), state.random_state, None)
+        run = _Run(state.params, state.forest.copy(), state.random_state, model, strategy)
         fitness = list(range(len(members)))
         run.vary([members[k] for k in run.toolbox.select(fitness, len(members) - 1)])
 
     return {"step": whole, "evaluation": best_of(repeats, evaluation), "variation": best_of(repeats, variation)}
+
+
+def human():
+    from shapebreeder import meshes
+
+    path = Path(__file__).resolve().parent.parent / "shapebreeder" / "models" / "human.json"
+    return meshes.subsample(meshes.normalise(meshes.parse_model(json.loads(path.read_text()))))
 
 
 def main() -> int:
@@ -206,11 +220,18 @@ def main() -> int:
     print(f"{'':28}{'prototype':>12}{'engine':>12}{'ratio':>10}")
     step_ratio = proto["step"] / ours["step"]
     eval_ratio = proto["population_evaluation"] / ours["evaluation"]
-    print(f"{'whole step':28}{proto['step'] * 1e3:10.1f}ms{ours['step'] * 1e3:10.2f}ms{step_ratio:9.0f}x")
+    print(f"{'paper step':28}{proto['step'] * 1e3:10.1f}ms{ours['step'] * 1e3:10.2f}ms{step_ratio:9.0f}x")
     print(f"{'evaluation of population':28}{proto['population_evaluation'] * 1e3:10.1f}ms"
           f"{ours['evaluation'] * 1e3:10.2f}ms{eval_ratio:9.0f}x")  # fmt: skip
     print(f"{'variation (select + vary)':28}{'':>12}{ours['variation'] * 1e3:10.2f}ms"
           f"{ours['variation'] / ours['step']:9.0%} of step")  # fmt: skip
+
+    mesh = human()
+    guided = evolved_state(100, growth, fitness="guided", model=mesh)
+    guided_step = best_of(repeats, lambda: step(guided, [guided.shown_ids[1]], model=mesh))
+    guided_ratio = proto["step"] / guided_step
+    print(f"{'guided step (human model)':28}{proto['step'] * 1e3:10.1f}ms{guided_step * 1e3:10.2f}ms"
+          f"{guided_ratio:9.0f}x")  # fmt: skip
 
     big = evolved_state(10_000, 1 if args.quick else 3)
     big_times = engine_breakdown(big, 1 if args.quick else 3)
@@ -226,6 +247,8 @@ def main() -> int:
     failed = []
     if step_ratio < STEP_RATIO_TARGET:
         failed.append(f"whole step {step_ratio:.0f}x < {STEP_RATIO_TARGET:.0f}x")
+    if guided_ratio < STEP_RATIO_TARGET:
+        failed.append(f"guided step {guided_ratio:.0f}x < {STEP_RATIO_TARGET:.0f}x")
     if eval_ratio < EVALUATION_RATIO_TARGET:
         failed.append(f"evaluation {eval_ratio:.0f}x < {EVALUATION_RATIO_TARGET:.0f}x")
     if big_times["step"] > BIG_STEP_TARGET:
