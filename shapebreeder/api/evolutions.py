@@ -7,6 +7,7 @@ from datetime import timezone
 from flask import Blueprint
 
 from .. import evolution as engine
+from ..evolution.strategies import RELATIVE_COST
 from ..expr import glsl
 from ..expr.tree import Genome, genome_text, validate_genome
 from ..storage import evolutions as store
@@ -39,8 +40,9 @@ GOING_ON = {
     "branch": ("evolutions_branch", {"evolution_id": _ID}, {"generation": "$response.body#/generation"}),
 }
 
-# A step costs about population x generations individual evaluations; past this a
-# request would hold a worker for minutes, so it is refused with a clear message.
+# A step costs about population x generations individual evaluations (times the
+# strategy's relative cost, strategies.RELATIVE_COST); past this a request would
+# hold a worker for minutes, so it is refused with a clear message.
 MAX_WORK_PER_REQUEST = 200_000
 
 
@@ -57,18 +59,20 @@ def _utc(value):
     return value.replace(tzinfo=timezone.utc) if value.tzinfo is None else value
 
 
-def max_generations(population: int) -> int:
-    return max(1, min(1000, MAX_WORK_PER_REQUEST // max(1, population)))
+def max_generations(params: dict) -> int:
+    """The most generations one step may ask for, for an evolution's stored params."""
+    population = max(1, int(params.get("population", 100)))
+    cost = RELATIVE_COST.get(str(params.get("fitness", "paper")), 1.0)
+    return max(1, min(1000, int(MAX_WORK_PER_REQUEST // (population * cost))))
 
 
 def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
-    population = int(record.params.get("population", 100))
     return EvolutionOut(
         id=record.id, generation=record.generation, version=record.version, params=record.params,
         model_id=record.model_id, branched_from=record.branched_from,
         shown=[individual_out(raw) for raw in record.shown],
         created_at=_utc(record.created_at), updated_at=_utc(record.updated_at),
-        max_generations_per_step=max_generations(population),
+        max_generations_per_step=max_generations(record.params),
     )
 
 
@@ -115,11 +119,12 @@ def step(evolution_id: str, body: StepIn):
     record = store.load(database(), evolution_id)
     if body.expected_version is not None and body.expected_version != record.version:
         raise Problem(409, "Conflict", f"the evolution is at version {record.version}, not {body.expected_version}")
-    population = int(record.params.get("population", 100))
-    if population * body.generations > MAX_WORK_PER_REQUEST:
+    most = max_generations(record.params)
+    if body.generations > most:
         raise Problem(422, "Too much work for one request",
-                      f"generations × population must be at most {MAX_WORK_PER_REQUEST:,}; "
-                      f"ask for at most {max(1, MAX_WORK_PER_REQUEST // population)} generations")
+                      f"this evolution takes at most {most} generations per step "
+                      f"(population {record.params.get('population', 100)}, fitness "
+                      f"{record.params.get('fitness', 'paper')}); ask for fewer")
     state = engine.State.from_json(record.state)
     mesh = _mesh_for(record.model_id)
     new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh)

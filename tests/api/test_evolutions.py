@@ -12,10 +12,12 @@ def start(client, **params):
 def test_empty_body_starts_with_defaults(client):
     body = start(client)
     assert body["generation"] == 0 and len(body["id"]) >= 22
-    assert body["params"]["population"] == 100 and body["params"]["mode"] == "uniform"
-    assert body["params"]["model_id"] == "human"
-    assert body["max_generations_per_step"] == 1000
-    assert start(client, population=1000)["max_generations_per_step"] == 200
+    assert body["params"]["population"] == 300 and body["params"]["mode"] == "uniform"
+    assert body["params"]["fitness"] == "guided" and body["params"]["model_id"] == "human"
+    # The work limit counts the strategy's cost: guided costs five times the paper's GA.
+    assert body["max_generations_per_step"] == 133
+    assert start(client, population=1000, fitness="paper")["max_generations_per_step"] == 200
+    assert start(client, population=100, fitness="paper")["max_generations_per_step"] == 1000
     shown = body["shown"]
     assert len(shown) == 9 and len({i["id"] for i in shown}) == 9
     assert len({i["text"] for i in shown}) == 9

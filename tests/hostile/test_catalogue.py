@@ -205,7 +205,7 @@ CASES = [
     Case("step: generations 1.5", "POST", E + "/steps", 422, "generations", json={"picks": ["{shown0}"], "generations": 1.5}),
     Case("step: generations a string", "POST", E + "/steps", 422, "generations",
          json={"picks": ["{shown0}"], "generations": "5"}),
-    Case("step: too much work", "POST", E + "/steps", 422, "at most 200,000",
+    Case("step: too much work", "POST", E + "/steps", 422, "at most 133 generations per step",
          json={"picks": ["{shown0}"], "generations": 1000}),
     Case("step: stale version", "POST", E + "/steps", 409, "version", json={"picks": ["{shown0}"], "expected_version": 1}),
     Case("step: unknown evolution", "POST", "/api/evolutions/" + "A" * 32 + "/steps", 404, "no evolution",

@@ -31,6 +31,8 @@ export interface Evolution {
   version?: number;
   /** The evolution this one was branched from, if any. */
   branched_from?: string | null;
+  /** The most generations one step request may ask for (the server's work limit). */
+  max_generations_per_step?: number;
 }
 
 /** One generation of an evolution's history. */

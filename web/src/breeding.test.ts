@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { ApiError } from './api';
 import type { Evolution, Generation, Individual } from './api';
-import { Breeding, chunkSize, whyNotBreed } from './breeding';
+import { Breeding, chunkSize, generationsPerRequest, whyNotBreed } from './breeding';
 import type { BreedingApi } from './breeding';
 
 function individual(id: string): Individual {
@@ -104,8 +104,21 @@ describe('chunkSize', () => {
   });
 
   it('keeps each request under the server’s work limit', () => {
-    expect(chunkSize(1000, 10_000)).toBe(20);
-    expect(chunkSize(1000, 1_000_000)).toBe(1);
+    expect(chunkSize(1000, 20)).toBe(20);
+    expect(chunkSize(1000, 1)).toBe(1);
+  });
+});
+
+describe('generationsPerRequest', () => {
+  const evolution = (extra: Record<string, unknown>) =>
+    ({ id: 'e', generation: 0, params: { population: 10_000 }, shown: [], ...extra }) as never;
+
+  it('takes the limit the server says', () => {
+    expect(generationsPerRequest(evolution({ max_generations_per_step: 7 }))).toBe(7);
+  });
+
+  it('works it out from the population when the server says nothing', () => {
+    expect(generationsPerRequest(evolution({}))).toBe(20);
   });
 });
 

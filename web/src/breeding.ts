@@ -19,8 +19,17 @@ export const STEP_CHUNKS = 20;
 /**
  * The server refuses a step of more than this many individual evaluations
  * (population × generations; MAX_WORK_PER_REQUEST in shapebreeder/api/evolutions.py).
+ * Only for an evolution that does not say its own max_generations_per_step.
  */
 export const MAX_WORK_PER_REQUEST = 200_000;
+
+/** The most generations one request for `evolution` may ask for. */
+export function generationsPerRequest(evolution: Evolution): number {
+  const said = evolution.max_generations_per_step;
+  if (typeof said === 'number' && said >= 1) return Math.floor(said);
+  const population = Number(evolution.params['population'] ?? 100);
+  return Math.max(1, Math.floor(MAX_WORK_PER_REQUEST / Math.max(1, population)));
+}
 
 export type BusyKind = 'start' | 'load' | 'next' | 'step' | 'back' | 'forward' | 'seed';
 
@@ -67,10 +76,10 @@ export interface BreedingOptions {
   timer?: StepTimer;
 }
 
-/** How many generations each request of an n-generation run asks for. */
-export function chunkSize(generations: number, population: number): number {
+/** How many generations each request of an n-generation run asks for, at most `limit`. */
+export function chunkSize(generations: number, limit: number): number {
   const chunk = Math.max(1, Math.ceil(generations / STEP_CHUNKS));
-  return Math.max(1, Math.min(chunk, Math.floor(MAX_WORK_PER_REQUEST / Math.max(1, population))));
+  return Math.max(1, Math.min(chunk, Math.floor(limit)));
 }
 
 /** Why the person cannot breed right now, or null when they can. */
@@ -159,8 +168,7 @@ export class Breeding {
     if (whyNotBreed(state) !== null || state.evolution === null) return false;
     const total = Math.max(1, Math.min(MAX_STEP, Math.round(count)));
     const picks = [...state.picks];
-    const population = Number(state.evolution.params['population'] ?? 100);
-    const chunk = chunkSize(total, population);
+    const chunk = chunkSize(total, generationsPerRequest(state.evolution));
     let evolution = state.evolution;
     let done = 0;
     let branched = false;
