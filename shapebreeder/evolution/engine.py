@@ -7,7 +7,6 @@ picks, and two runs never share anything.  Calls never modify their input state.
 
 from __future__ import annotations
 
-import math
 import random
 from typing import Any, Sequence
 
@@ -19,15 +18,15 @@ from .deap_trees import GenomeTrees, TreeConverter
 from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
 from .fitness import nearest_pick
 from .guidance import Posterior
-from .forest import CONSTANT, Forest
-from .operators import make_toolbox, round_constant
+from .forest import Forest
+from .operators import make_toolbox
+from . import proposals
 from .params import Params
 from .samples import samples_for
-from .showcase import DEAD_REACH, Showcase, choose_diverse, choose_nine
+from .showcase import Showcase, choose_diverse, choose_nine
 from .state import Round, State
 from .strategies import Strategy, strategy_for
 from .tidy import Tidy
-from .tuning import _unwrap, affine_fits, assemble, fit_constants, fitted_member
 
 MAX_GENERATIONS = 1000
 # Fresh random individuals tried when the population cannot fill the showcase.
@@ -43,32 +42,8 @@ STEP_RESTART = 0.6
 # mutation, and a point mutation (fine mutation only).
 CONSTANT_SHARE = 0.45
 POINT_SHARE = 0.25
-# The first population of a visible start: candidates drawn per accepted one at
-# most, evaluated this many at a time; the share of samples that may clamp.
-VISIBLE_TRIES = 20
-GENTLE_SHARE = 1 / 3  # of them scaled down by a factor drawn from GENTLE_SCALE
-GENTLE_SCALE = (0.15, 0.5)
-VISIBLE_BATCH = 64
-CLAMPED_SHARE = 0.1
-# Fresh individuals fitted to the pick each generation (strategies fitting constants).
-IMMIGRANTS = 8
-FITTED_KEPT = 16  # candidates whose fit is built and measured, the most promising
-# Mode axes: the closest offspring whose trees one assembled member chooses from.
-ASSEMBLED_FROM = 40
 # Earlier picks that survive unchanged (strategies that remember rounds).
 EARLIER_PICKS = 4
-# Additive steps (strategies with ``additive``): fresh terms tried, terms taken
-# from the offspring, signed multiples of the step length tried per term, and
-# how many of the best join the offspring.  Steps are relative to the pick's
-# displacement, never below VISIBLE_SPREAD model units root mean square.
-EXTEND_TERMS = 24
-EXTEND_BORROWED = 8
-EXTEND_FACTORS = (-2.0, -1.0, -0.5, 0.5, 1.0, 2.0)
-EXTENDED = 16
-EXTEND_PRODUCTS = 0.4  # the share of terms that multiply the pick (pick * g)
-VISIBLE_SPREAD = 0.2
-# Offspring fitted by Gauss-Newton per generation (the best after the affine fit).
-GAUSS_NEWTON_FITS = 1
 
 
 class _Run:
@@ -141,126 +116,6 @@ class _Run:
         self.changed = [a or b for a, b in zip(self.changed, reshaped)]
         return offspring, reshaped
 
-    def fit(self, offspring: list[Member], reshaped: list[bool], picks: list[Member]) -> list[Member]:
-        """Constants fitted to the (first) pick: offspring
-        that changed shape, and IMMIGRANTS fresh individuals, each get a scale
-        and an offset per tree (kept where closer); the closest few then get
-        Gauss-Newton steps on all their constants; immigrants replace the worst
-        offspring they beat.  In mode axes one more member takes the best tree
-        for each component (tuning.assemble)."""
-        behaviours, digits = self.behaviours, self.strategy.digits
-        reference = behaviours.features(picks[0]).astype(np.float64)
-
-        def distances(ms: list[Member]) -> np.ndarray:
-            rows = behaviours.batch(ms)[0]
-            return np.einsum("ij,ij->i", rows, rows) - 2.0 * (rows @ reference) + float(reference @ reference)
-
-        pick_set = set(picks)
-        todo = [m for m in dict.fromkeys(m for m, changed in zip(offspring, reshaped) if changed) if m not in pick_set]
-        immigrants = [m for m in dict.fromkeys(self._rooted_member() for _ in range(IMMIGRANTS)) if m not in pick_set]
-        candidates = todo + [m for m in immigrants if m not in set(todo)]
-        if not candidates:
-            return offspring
-        scales = [[] for _ in candidates]
-        explained = np.zeros(len(candidates))
-        for component in range(self.width):
-            roots = [m[component] for m in candidates]
-            inner = [_unwrap(self.forest, r) for r in roots]
-            a, b, _, part = affine_fits(behaviours, inner, reference, component, self.width)
-            explained += part
-            for k in range(len(candidates)):
-                scales[k].append((a[k], b[k]))
-        # Only the most promising are built and measured: the fit predicts them.
-        promising = np.argsort(-explained, kind="stable")[:FITTED_KEPT].tolist()
-        candidates = [candidates[k] for k in promising]
-        fitted = self.tidy([fitted_member(behaviours, candidates[j], scales[k], digits) for j, k in enumerate(promising)])
-        before, after = distances(candidates), distances(fitted)
-        heights, limit = self.forest.heights, self.params.height_limit
-        best = {}
-        for member, new, old, fresh in zip(candidates, fitted, before, after):
-            fits = max(heights[r] for r in new) <= limit
-            best[member] = (new, fresh) if fits and fresh < old else (member, old)
-        for member in sorted(best, key=lambda m: best[m][1])[:GAUSS_NEWTON_FITS]:
-            current, gap = best[member]
-            tuned = self.tidy([fit_constants(behaviours, current, reference, digits)])[0]
-            if max(heights[r] for r in tuned) <= limit:
-                best[member] = (tuned, gap)
-        out = [best[m][0] if m in best else m for m in offspring]
-        # Immigrants in place of the worst offspring they beat.
-        incoming = sorted((best[m][1], best[m][0]) for m in immigrants if m in best)
-        if incoming:
-            current = distances(out)
-            worst = np.argsort(current)[::-1]
-            for (gap, member), slot in zip(incoming, worst):
-                if gap < current[slot]:
-                    out[slot] = member
-        if self.width > 1:
-            closest = [out[k] for k in np.argsort(distances(out))[:ASSEMBLED_FROM]]
-            assembled = assemble(behaviours, closest + picks, reference, digits)
-            if assembled is not None and max(heights[r] for r in assembled) <= limit:
-                out[int(np.argmax(distances(out)))] = self.tidy([assembled])[0]
-        return out
-
-    def extend(self, offspring: list[Member], picks: list[Member], posterior: Posterior | None, size: float):
-        """Additive steps from the pick: ``pick + c * g`` for fresh small trees g
-        (and the population's own trees), c chosen among a few signed sizes by
-        what all the remembered rounds say (the posterior), the step's length
-        ``size`` times the size of the pick's displacement.  Displacements add, so this is
-        forward stagewise regression by comparisons: each pick keeps the term
-        that brought the shape closer.  The best EXTENDED replace the offspring
-        the posterior likes least."""
-        forest, behaviours, rng = self.forest, self.behaviours, self.rng
-        pick = picks[0]
-        ready = posterior is not None and posterior.ready
-        if ready:
-            extent = posterior.extent
-        else:
-            features = behaviours.features(pick)
-            extent = max(float(features @ features), VISIBLE_SPREAD**2 * behaviours.size)
-        length = size * math.sqrt(extent)  # relative to the pick's own displacement
-        terms = list(dict.fromkeys(self.converter.root(self.toolbox.tree()) for _ in range(EXTEND_TERMS)))
-        pool = [root for member in offspring for root in member]
-        terms += [pool[rng.randrange(len(pool))] for _ in range(EXTEND_BORROWED)] if pool else []
-        limit = self.params.height_limit
-        proposals: list[Member] = []
-        for term in terms:
-            component = rng.randrange(self.width)
-            base = pick[component]
-            if rng.random() < EXTEND_PRODUCTS and forest.nodes[base][0] != CONSTANT:
-                # pick * (1 + c g): a term that scales the pick where g is large.
-                term = forest.node(("mul", base, term))
-            if max(forest.heights[base], forest.heights[term] + 1) + 1 > limit:
-                continue
-            values = behaviours.tree_values(term)
-            norm = float(np.sqrt(values @ values))
-            if not norm > 1e-9:
-                continue
-            unit = length / norm * (math.sqrt(self.width) if self.width > 1 else 1.0)
-            factors = EXTEND_FACTORS if ready else (rng.choice((-1.0, 1.0)) * rng.choice(EXTEND_FACTORS[3:]),)
-            for factor in factors:
-                c = round_constant(unit * factor, self.strategy.digits)
-                if c == 0.0:
-                    continue
-                root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
-                proposals.append(pick[:component] + (root,) + pick[component + 1 :])
-        proposals = [m for m in dict.fromkeys(self.tidy(proposals)) if max(forest.heights[r] for r in m) <= limit]
-        if not proposals:
-            return offspring
-        if ready:
-            scores, _ = self.fitness(proposals, picks, posterior)
-            chosen = [proposals[k] for k in np.argsort(scores, kind="stable")[:EXTENDED]]
-        else:
-            chosen = proposals[:EXTENDED]
-        out = list(offspring)
-        if ready:
-            current, _ = self.fitness(out, picks, posterior)
-            slots = np.argsort(-current, kind="stable")[: len(chosen)]
-        else:
-            slots = rng.sample(range(len(out)), min(len(chosen), len(out)))
-        for slot, member in zip(slots, chosen):
-            out[int(slot)] = member
-        return out
-
     def tidy(self, members: list[Member], changed: list[bool] | None = None) -> list[Member]:
         """Constants folded and merged (tidy.py) when the strategy rounds
         constants; only the ``changed`` ones (all without it): parents are tidy."""
@@ -301,39 +156,6 @@ class _Run:
         choose = choose_diverse if self.strategy.showcase == "diverse" else choose_nine
         return choose(self.behaviours, members, forced, ranked, reach, self.params.shown)
 
-    def visible_members(self, count: int) -> list[Member]:
-        """``count`` fresh individuals drawn towards visible, well-scaled
-        displacements: half get a sin or cos at the root (the paper: it keeps the
-        shape recognisable), and only those that change the shape visibly and stay
-        mostly inside the clamp are kept (fresh random ones if too few are)."""
-        out: list[Member] = []
-        tries = 0
-        while len(out) < count and tries < VISIBLE_TRIES * count:
-            batch = [self._rooted_member() for _ in range(VISIBLE_BATCH)]
-            tries += len(batch)
-            clamped, finite = self.behaviours.batch(batch)
-            motion = self.behaviours.motion(clamped)
-            for member, features, ok, moves in zip(batch, clamped, finite, motion):
-                if ok and moves >= 2 * DEAD_REACH and _well_scaled(features, self.params.max_displacement) \
-                        and len(out) < count:
-                    out.append(member)
-        return out + [self.fresh_member() for _ in range(count - len(out))]
-
-    def _rooted_member(self) -> Member:
-        roots = []
-        for _ in range(self.width):
-            root = self.converter.root(self.toolbox.tree())
-            draw = self.rng.random()
-            if draw < 0.5 and self.forest.heights[root] < self.params.height_limit:
-                root = self.forest.node(("sin" if draw < 0.25 else "cos", root))
-            roots.append(root)
-        if self.rng.random() < GENTLE_SHARE:
-            # A gentle version: a person may want the shape only a little deformed.
-            scale = self.forest.node((CONSTANT, round_constant(self.rng.uniform(*GENTLE_SCALE), 2)))
-            roots = [self.forest.node(("mul", scale, root)) if self.forest.heights[root] < self.params.height_limit
-                     else root for root in roots]  # fmt: skip
-        return tuple(roots)
-
     def fill(
         self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int
     ) -> int:
@@ -362,7 +184,7 @@ def start(params: Params, model: Any = None, strategy: Strategy | None = None) -
     strategy = strategy or strategy_for(params.fitness)
     run = _Run(params, Forest(), None, model, strategy)
     if strategy.visible_start:
-        members = run.visible_members(params.population)
+        members = proposals.visible_members(run, params.population)
     else:
         members = [run.fresh_member() for _ in range(params.population)]
     ids = [str(n) for n in range(params.population)]
@@ -413,9 +235,9 @@ def step(
         offspring, reshaped = run.vary(parents, size)
         offspring = run.tidy(offspring, run.changed)
         if strategy.fit_constants:
-            offspring = run.fit(offspring, reshaped, pick_members)
+            offspring = proposals.fit(run, offspring, reshaped, pick_members)
         if strategy.additive:
-            offspring = run.extend(offspring, pick_members, posterior, size)
+            offspring = proposals.extend(run, offspring, pick_members, posterior, size)
         members = keep + [members[k] for k in survivors] + offspring
         ids = keep_ids + [ids[k] for k in survivors] + [str(n) for n in range(next_id, next_id + bred)]
         next_id += bred
@@ -525,11 +347,6 @@ def _state(
         run.params, generation, forest, ids, members, shown_ids, run.rng.getstate(), next_id, pending, history,
         step_size, rounds,
     )  # fmt: skip
-
-
-def _well_scaled(features: np.ndarray, limit: float) -> bool:
-    """On screen: clamped at no more than CLAMPED_SHARE of the samples."""
-    return float(np.mean(np.abs(features) >= limit)) <= CLAMPED_SHARE
 
 
 def _checked_picks(state: State, picks: Sequence[str]) -> list[str]:
