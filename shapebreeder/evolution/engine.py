@@ -12,7 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..expr.tree import Genome, MODES
+from ..expr.tree import MAX_NODES, Genome, MODES
 from .behaviour import Behaviours, Member
 from .deap_trees import GenomeTrees, TreeConverter
 from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
@@ -78,7 +78,10 @@ class _Run:
         returns which offspring changed shape (crossover, subtree or point)."""
         toolbox, rng, converter = self.toolbox, self.rng, self.converter
         heights = self.forest.heights
-        height = lambda member: max(heights[root] for root in member)  # noqa: E731
+        sizes, limit = self.forest.sizes, self.params.height_limit
+        # Over MAX_NODES counts as over the height limit: staticLimit's rule then
+        # keeps a parent (a tree may be at most 17 high and 500 nodes big).
+        height = lambda member: max(heights[r] if sizes[r] <= MAX_NODES else limit + 1 for r in member)  # noqa: E731
         offspring = list(parents)
         reshaped = [False] * len(offspring)
         self.changed = [False] * len(offspring)
@@ -116,6 +119,11 @@ class _Run:
         self.changed = [a or b for a, b in zip(self.changed, reshaped)]
         return offspring, reshaped
 
+    def fits(self, member: Member, max_nodes: int = MAX_NODES) -> bool:
+        """Within the height limit and the language's node limit (tree.MAX_NODES)."""
+        heights, sizes, limit = self.forest.heights, self.forest.sizes, self.params.height_limit
+        return all(heights[r] <= limit and sizes[r] <= max_nodes for r in member)
+
     def tidy(self, members: list[Member], changed: list[bool] | None = None) -> list[Member]:
         """Constants folded and merged (tidy.py) when the strategy rounds
         constants; only the ``changed`` ones (all without it): parents are tidy."""
@@ -123,14 +131,13 @@ class _Run:
             return members
         if self._tidy is None:
             self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below)
-        heights, limit = self.forest.heights, self.params.height_limit
         out = []
         for k, member in enumerate(members):
             if changed is not None and not changed[k]:
                 out.append(member)
                 continue
             tidied = self._tidy.member(member)
-            out.append(tidied if max(heights[r] for r in tidied) <= limit else member)
+            out.append(tidied if self.fits(tidied) else member)
         return out
 
     def fitness(

@@ -46,6 +46,11 @@ EXTEND_BORROWED = 8
 EXTEND_FACTORS = (-2.0, -1.0, -0.5, 0.5, 1.0, 2.0)
 EXTENDED = 16
 EXTEND_PRODUCTS = 0.4  # the share of terms that multiply the pick (pick * g)
+# Node budgets: an additive step makes a tree of at most EXTEND_MAX_NODES (an
+# equation a person can still read; the language allows 500), and a product
+# term repeats the pick, so only a pick of at most PRODUCT_MAX_NODES gets one.
+EXTEND_MAX_NODES = 150
+PRODUCT_MAX_NODES = 60
 VISIBLE_SPREAD = 0.2
 # Offspring fitted by Gauss-Newton per generation (the best after the affine fit).
 GAUSS_NEWTON_FITS = 1
@@ -85,15 +90,14 @@ def fit(run, offspring: list[Member], reshaped: list[bool], picks: list[Member])
     candidates = [candidates[k] for k in promising]
     fitted = run.tidy([fitted_member(behaviours, candidates[j], scales[k], digits) for j, k in enumerate(promising)])
     before, after = distances(candidates), distances(fitted)
-    heights, limit = run.forest.heights, run.params.height_limit
     best = {}
     for member, new, old, fresh in zip(candidates, fitted, before, after):
-        fits = max(heights[r] for r in new) <= limit
+        fits = run.fits(new)
         best[member] = (new, fresh) if fits and fresh < old else (member, old)
     for member in sorted(best, key=lambda m: best[m][1])[:GAUSS_NEWTON_FITS]:
         current, gap = best[member]
         tuned = run.tidy([fit_constants(behaviours, current, reference, digits)])[0]
-        if max(heights[r] for r in tuned) <= limit:
+        if run.fits(tuned):
             best[member] = (tuned, gap)
     out = [best[m][0] if m in best else m for m in offspring]
     # Immigrants in place of the worst offspring they beat.
@@ -107,7 +111,7 @@ def fit(run, offspring: list[Member], reshaped: list[bool], picks: list[Member])
     if run.width > 1:
         closest = [out[k] for k in np.argsort(distances(out))[:ASSEMBLED_FROM]]
         assembled = assemble(behaviours, closest + picks, reference, digits)
-        if assembled is not None and max(heights[r] for r in assembled) <= limit:
+        if assembled is not None and run.fits(assembled):
             out[int(np.argmax(distances(out)))] = run.tidy([assembled])[0]
     return out
 
@@ -136,7 +140,7 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
     for term in terms:
         component = rng.randrange(run.width)
         base = pick[component]
-        if rng.random() < EXTEND_PRODUCTS and forest.nodes[base][0] != CONSTANT:
+        if rng.random() < EXTEND_PRODUCTS and forest.nodes[base][0] != CONSTANT and forest.sizes[base] <= PRODUCT_MAX_NODES:
             # pick * (1 + c g): a term that scales the pick where g is large.
             term = forest.node(("mul", base, term))
         if max(forest.heights[base], forest.heights[term] + 1) + 1 > limit:
@@ -153,7 +157,7 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
                 continue
             root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
             proposals.append(pick[:component] + (root,) + pick[component + 1 :])
-    proposals = [m for m in dict.fromkeys(run.tidy(proposals)) if max(forest.heights[r] for r in m) <= limit]
+    proposals = [m for m in dict.fromkeys(run.tidy(proposals)) if run.fits(m, EXTEND_MAX_NODES)]
     if not proposals:
         return offspring
     if ready:

@@ -204,3 +204,29 @@ def test_the_defaults_are_the_guided_strategy_at_population_300():
     assert params.fitness == "guided" and params.population == 300
     paper = Params.from_json({"fitness": "paper", "population": 100})
     assert (paper.tournament, paper.crossover, paper.mutation, paper.init_depth) == (3, 0.5, 0.1, (1, 4))
+
+
+def test_every_member_of_a_long_guided_run_is_a_valid_genome(model):
+    from shapebreeder.expr.tree import MAX_NODES, validate_genome
+
+    state = start(guided_params(seed=2), model=model)
+    for k in range(25):
+        state = step(state, [state.shown_ids[k % 2]], model=model)  # two alternating picks: additive steps pile up
+        for ident in state.ids:
+            genome = state.individual(ident).genome
+            validate_genome(genome.to_json())  # raises past 500 nodes or depth 17
+    assert max(state.forest.sizes[r] for m in state.members for r in m) <= MAX_NODES
+
+
+def test_the_node_limit_counts_as_the_height_limit_in_variation():
+    from shapebreeder.evolution.engine import _Run
+
+    params = guided_params()
+    run = _Run(params, Forest(), None, None, STRATEGIES["paper"])
+    big = ["add", "x", "y"]
+    for _ in range(9):
+        big = ["add", big, big]  # 2**11 - 1 nodes, height 10: under the height limit, over the node limit
+    member = (run.forest.add(big),)
+    assert run.forest.sizes[member[0]] > 500 and not run.fits(member)
+    small = (run.forest.add(["sin", "x"]),)
+    assert run.fits(small)
