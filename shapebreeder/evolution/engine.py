@@ -323,7 +323,7 @@ def seed(state: State, genome: Genome) -> State:
         if genome.mode == "uniform" and params.mode == "axes":
             trees = trees * 3
         else:
-            raise InvalidSeed(f"a {genome.mode} genome cannot join a {params.mode} evolution")
+            raise InvalidSeed(f"a genome of mode {genome.mode} cannot join an evolution of mode {params.mode}")
     if len(state.pending_seeds) >= params.population // 2:
         raise InvalidSeed("too many seeds waiting to be shown; step first")
     forest = state.forest.copy()
