@@ -115,13 +115,14 @@ def fit(run, offspring: list[Member], reshaped: list[bool], picks: list[Member])
             out[int(np.argmax(distances(out)))] = run.tidy([assembled])[0]
     return out
 
+
 def extend(run, offspring: list[Member], picks: list[Member], posterior: Posterior | None, size: float):
     """Additive steps from the pick: ``pick + c * g`` for fresh small trees g
     (and the population's own trees), c chosen among a few signed sizes by
     what all the remembered rounds say (the posterior), the step's length
-    ``size`` times the size of the pick's displacement.  Displacements add, so this is
-    forward stagewise regression by comparisons: each pick keeps the term
-    that brought the shape closer.  The best EXTENDED replace the offspring
+    ``size`` times the size of the pick's displacement.  Displacements add, so
+    this is forward stagewise regression by comparisons: each pick keeps the
+    term that brought the shape closer.  The best EXTENDED replace the offspring
     the posterior likes least."""
     forest, behaviours, rng = run.forest, run.behaviours, run.rng
     pick = picks[0]
@@ -140,7 +141,8 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
     for term in terms:
         component = rng.randrange(run.width)
         base = pick[component]
-        if rng.random() < EXTEND_PRODUCTS and forest.nodes[base][0] != CONSTANT and forest.sizes[base] <= PRODUCT_MAX_NODES:
+        product = rng.random() < EXTEND_PRODUCTS
+        if product and forest.nodes[base][0] != CONSTANT and forest.sizes[base] <= PRODUCT_MAX_NODES:
             # pick * (1 + c g): a term that scales the pick where g is large.
             term = forest.node(("mul", base, term))
         if max(forest.heights[base], forest.heights[term] + 1) + 1 > limit:
@@ -175,6 +177,7 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
         out[int(slot)] = member
     return out
 
+
 def visible_members(run, count: int) -> list[Member]:
     """``count`` fresh individuals drawn towards visible, well-scaled
     displacements: half get a sin or cos at the root (the paper: it keeps the
@@ -192,6 +195,7 @@ def visible_members(run, count: int) -> list[Member]:
                     and len(out) < count:
                 out.append(member)
     return out + [run.fresh_member() for _ in range(count - len(out))]
+
 
 def rooted_member(run) -> Member:
     roots = []
