@@ -193,6 +193,21 @@ class Behaviours:
         value = np.minimum(np.maximum(value, -limit), limit)
         return np.broadcast_to(value, self.samples.shape).astype(np.float64).reshape(-1)
 
+    @property
+    def times(self) -> int | None:
+        """How many times the samples hold (the model's vertices at a few times),
+        or None when they have no time axis of their own (the paper's grid)."""
+        return self.samples.shape[1] if len(self.samples.shape) == 2 else None
+
+    def by_time(self, rows: np.ndarray) -> np.ndarray:
+        """Rows of features as (rows, values at one time, times): time last.
+        Only for samples with ``times``."""
+        rows = np.atleast_2d(rows)
+        times = self.times
+        if self._with_normals:  # (vertices, times, 3) per row
+            return rows.reshape(len(rows), -1, times, 3).transpose(0, 1, 3, 2).reshape(len(rows), -1, times)
+        return rows.reshape(len(rows), -1, times)  # ([3,] vertices, times) per row
+
     def motion(self, rows: np.ndarray) -> np.ndarray:
         """For each row of features: how far the displacement strays from a
         static rigid shift (largest |component - its mean| over the samples).

@@ -10,7 +10,8 @@ to be shown, then the best of the rest by fitness, skipping
   non-finite displacement, so those vertices snap back and the surface tears);
 - look-alikes: an individual whose displacement differs from one already shown by
   less than ``SAME_BEHAVIOUR`` = 0.05 at every sample (max-abs difference); the
-  showcase keeps a margin and shows only cells ``APART`` = 0.075 apart.
+  showcase keeps a margin and shows only cells ``APART`` = 0.075 apart, and on
+  the model's samples apart at half of their times at least.
 
 Why 0.05 for both: models are normalised to a largest extent of 10 units, and a
 cell of the grid is about 300 px across, so 0.05 units is 0.5% of the model, about
@@ -24,6 +25,7 @@ fitness samples: the paper grid spans [-10, 10], wider than the model; the
 
 from __future__ import annotations
 
+import math
 from typing import Iterable
 
 import numpy as np
@@ -38,6 +40,9 @@ SAME_BEHAVIOUR = 0.05
 # distinct at the times and vertices between (bench/simulated_user.py checks on
 # its own, denser ones).
 APART = 1.5 * SAME_BEHAVIOUR
+# On samples at a few times (the model's), two cells are apart only if they are
+# at half of those times at least: a difference that shows for a moment of the
+# loop (a floor(t) term, say) does not make a cell worth a ninth of the screen.
 # Candidates whose displacements are computed before giving up on the population
 # (the engine then shows fresh random individuals instead).
 MAX_EXAMINED = 300
@@ -81,7 +86,7 @@ class Showcase:
         features = clamped[0]
         if not finite[0] or float(self.behaviours.motion(features)[0]) < DEAD_REACH:
             return None
-        if len(self._features) and not unlike(self._features, features):
+        if len(self._features) and _alike_any(self._features, features, self.behaviours):
             return None
         return features
 
@@ -94,12 +99,6 @@ class Showcase:
         self.chosen.append(index)
         self._members.add(member)
         self._features = np.vstack([self._features, features[None, :]])
-
-
-def unlike(shown: np.ndarray, features: np.ndarray) -> bool:
-    """Whether ``features`` differs from every row of ``shown`` by APART
-    somewhere (max-abs difference)."""
-    return not len(shown) or float(np.abs(shown - features).max(axis=1).min()) >= APART
 
 
 def choose_nine(
@@ -172,7 +171,9 @@ def choose_diverse(
         for index, features, ok in zip(batch, clamped, live):
             if not ok or len(candidates) >= pool:
                 continue
-            if _alike_any(showcase.features, features) or _alike_any(rows[: len(candidates)], features):
+            if _alike_any(showcase.features, features, behaviours) or _alike_any(
+                rows[: len(candidates)], features, behaviours
+            ):
                 continue
             rows[len(candidates)] = features
             candidates.append(index)
@@ -186,14 +187,14 @@ def choose_diverse(
     accepted = set()
     for cluster in range(slots):
         for position in np.flatnonzero(labels == cluster):  # ranked order: best first
-            if not _alike_any(showcase.features, rows[position]):
+            if not _alike_any(showcase.features, rows[position], behaviours):
                 showcase._accept(candidates[position], members[candidates[position]], rows[position])
                 accepted.add(position)
                 break
     for position, index in enumerate(candidates):  # a cluster whose members all looked alike to others
         if showcase.full:
             break
-        if position not in accepted and not _alike_any(showcase.features, rows[position]):
+        if position not in accepted and not _alike_any(showcase.features, rows[position], behaviours):
             showcase._accept(index, members[index], rows[position])
     return showcase
 
@@ -201,13 +202,18 @@ def choose_diverse(
 CHUNK = 32  # candidates evaluated at once
 
 
-def _alike_any(shown: np.ndarray, features: np.ndarray) -> bool:
-    """Whether some row of ``shown`` is a look-alike of ``features`` (max-abs
-    difference below APART).  A root-mean-square difference of at least
-    APART rules a row out at the cost of a dot product (with a margin
-    for float32 rounding); the rest are compared exactly."""
+def _alike_any(shown: np.ndarray, features: np.ndarray, behaviours: Behaviours) -> bool:
+    """Whether some row of ``shown`` is a look-alike of ``features``: nowhere
+    APART from it (max-abs difference), or, on samples at a few times, apart at
+    fewer than half of them.  On the grid a root-mean-square difference of at
+    least APART rules a row out at the cost of a dot product (with a margin for
+    float32 rounding); the rest are compared exactly."""
     if not len(shown):
         return False
+    times = behaviours.times
+    if times is not None:
+        apart = (behaviours.by_time(np.abs(shown - features)).max(axis=1) >= APART).sum(axis=1)
+        return bool((apart < math.ceil(times / 2)).any())
     squares = np.einsum("ij,ij->i", shown, shown) - 2.0 * (shown @ features) + float(features @ features)
     close = squares < APART**2 * features.size * 1.01 + 1e-3
     return bool(close.any()) and float(np.abs(shown[close] - features).max(axis=1).min()) < APART

@@ -230,3 +230,31 @@ def test_the_node_limit_counts_as_the_height_limit_in_variation():
     assert run.forest.sizes[member[0]] > 500 and not run.fits(member)
     small = (run.forest.add(["sin", "x"]),)
     assert run.fits(small)
+
+
+@pytest.mark.parametrize("mode", ["uniform", "axes", "normal"])
+def test_cells_apart_for_a_moment_of_the_loop_only_look_alike(mode):
+    from shapebreeder.evolution.showcase import APART, _alike_any
+
+    forest, behaviours = model_behaviours(mode)
+    assert behaviours.times == 3
+    shown = np.zeros((1, behaviours.size), dtype=np.float32)
+    at_times = behaviours.by_time(np.arange(behaviours.size, dtype=np.float32))[0]  # each sample's flat index
+    once = np.zeros(behaviours.size, dtype=np.float32)
+    once[at_times[5, 0].astype(int)] = 2 * APART  # one value, at the first time only
+    twice = once.copy()
+    twice[at_times[7, 2].astype(int)] = 2 * APART  # and another at the last
+    assert _alike_any(shown, once, behaviours)
+    assert not _alike_any(shown, twice, behaviours)
+
+
+@pytest.mark.parametrize("mode", ["uniform", "axes", "normal"])
+def test_by_time_puts_the_samples_times_last(mode):
+    forest, behaviours = model_behaviours(mode)
+    member = tuple(forest.add("t") for _ in range(3 if mode == "axes" else 1))
+    values = behaviours.by_time(behaviours.features(member))[0]  # (values at one time, times)
+    if mode == "normal":  # t along unit normals: the size of each vector over three values
+        lengths = np.sqrt((values.reshape(-1, 3, 3) ** 2).sum(axis=1))
+        assert np.allclose(lengths, [0.0, 1.5, 3.0], atol=1e-5)
+    else:
+        assert np.allclose(values, [0.0, 1.5, 3.0])
