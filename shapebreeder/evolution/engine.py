@@ -33,9 +33,9 @@ MAX_GENERATIONS = 1000
 MAX_FRESH_TRIES = 500
 # Step size (strategies with fine mutation): where it starts, how it follows the
 # picks, its bounds.
-INITIAL_STEP = 0.3
+INITIAL_STEP = 0.5
 STEP_SHRINK = 0.6  # the same pick again: nothing shown was better
-STEP_GROW = 1.25  # a new pick: steps of this size work
+STEP_GROW = 1.5  # a new pick: steps of this size work
 STEP_RANGE = (0.03, 1.0)
 STEP_RESTART = 0.6
 # Of the offspring that subtree mutation leaves alone: the share given a constant
