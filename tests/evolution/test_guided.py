@@ -168,24 +168,23 @@ def test_a_static_rigid_shift_is_dead_but_a_moving_one_and_an_inflation_are_not(
 def test_additive_steps_add_a_term_to_the_pick(model):
     from shapebreeder.evolution.forest import CONSTANT
 
-    state = start(guided_params(), model=model)
-    for k in (1, 4):
-        state = step(state, [state.shown_ids[k]], model=model)
-    pick = state.shown_ids[2]
-    (root,) = state.members[state.ids.index(pick)]
-    after = step(state, [pick], model=model)
-    pick_tree = state.forest.tree(root)
-    extended = []
-    for (r,) in after.members:
-        key = after.forest.nodes[r]
-        if key[0] == "add" and after.forest.tree(key[1]) == pick_tree:
-            term = after.forest.nodes[key[2]]  # c * g (or c * g + d, tidied)
-            assert term[0] != CONSTANT
-            extended.append(r)
-    assert len(extended) >= 4
-    without = step(state, [pick], model=model, strategy=GUIDED.with_(additive=False))
-    assert not [r for (r,) in without.members if without.forest.nodes[r][0] == "add"
-                and without.forest.tree(without.forest.nodes[r][1]) == pick_tree]  # fmt: skip
+    def extended_after(strategy):
+        state = start(guided_params(), model=model, strategy=strategy)
+        for k in (1, 4):
+            state = step(state, [state.shown_ids[k]], model=model, strategy=strategy)
+        pick = state.shown_ids[2]
+        pick_tree = state.forest.tree(state.members[state.ids.index(pick)][0])
+        after = step(state, [pick], model=model, strategy=strategy)
+        forest = after.forest
+        # pick + c * g (or c * g + d, tidied); pick + d alone is the affine fit's
+        return [
+            r for (r,) in after.members
+            if forest.nodes[r][0] == "add" and forest.tree(forest.nodes[r][1]) == pick_tree
+            and forest.nodes[forest.nodes[r][2]][0] != CONSTANT
+        ]  # fmt: skip
+
+    assert len(extended_after(GUIDED)) >= 8
+    assert len(extended_after(GUIDED.with_(additive=False))) <= 2
 
 
 def test_fitting_drops_a_term_too_small_to_see():
