@@ -194,6 +194,9 @@ def start(params: Params, model: Any = None, strategy: Strategy | None = None) -
         members = proposals.visible_members(run, params.population)
     else:
         members = [run.fresh_member() for _ in range(params.population)]
+    # Folded and rounded from the first generation on (strategies with digits):
+    # "0.84", not "sin(-floor(-0.847))".
+    members = run.tidy(members)
     ids = [str(n) for n in range(params.population)]
     # Generation 0 has no fitness: the population is in random order already.
     showcase = run.showcase(members, [], range(len(members)), None)

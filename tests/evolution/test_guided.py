@@ -257,3 +257,16 @@ def test_by_time_puts_the_samples_times_last(mode):
         assert np.allclose(lengths, [0.0, 1.5, 3.0], atol=1e-5)
     else:
         assert np.allclose(values, [0.0, 1.5, 3.0])
+
+
+def test_the_first_generation_is_tidy_already(model):
+    state = start(guided_params(population=200, seed=4), model=model)
+    for member in state.members:
+        for root in member:
+            stack = [root]
+            while stack:
+                key = state.forest.nodes[stack.pop()]
+                if len(key) > 1 and key[0] != "#":
+                    children = [state.forest.nodes[c] for c in key[1:]]
+                    assert not all(c[0] == "#" for c in children), state.forest.tree(root)  # folded
+                    stack.extend(key[1:])
