@@ -270,15 +270,20 @@ def run(job: Job) -> dict:
 # --- the table --------------------------------------------------------------------
 
 
+def _by_config(results: list[dict], configs: list[str]):
+    """(name, its runs) for each configuration that has runs, in ``configs`` order."""
+    for name in configs:
+        mine = [r for r in results if r["config"] == name]
+        if mine:
+            yield name, mine
+
+
 def summarise(results: list[dict], configs: list[str], picks: int) -> str:
     checkpoints = [c for c in CHECKPOINTS if c <= picks] or [picks]
     head = f"{'configuration':24}" + "".join(f"{'@' + str(c):>7}" for c in checkpoints)
     head += f"{'<0.3':>7}{'dead':>7}{'dupl':>7}{'ms/step':>9}"
     lines = [head, "-" * len(head)]
-    for name in configs:
-        mine = [r for r in results if r["config"] == name]
-        if not mine:
-            continue
+    for name, mine in _by_config(results, configs):
         row = f"{name:24}"
         for c in checkpoints:
             row += f"{np.median([r['closest'][c] for r in mine]):7.3f}"
@@ -295,10 +300,7 @@ def by_mode(results: list[dict], configs: list[str], picks: int) -> str:
     groups = ["uniform", "axes", "normal", "fig7"]
     head = f"{'median after ' + str(picks) + ' picks':24}" + "".join(f"{g:>9}" for g in groups)
     lines = [head, "-" * len(head)]
-    for name in configs:
-        mine = [r for r in results if r["config"] == name]
-        if not mine:
-            continue
+    for name, mine in _by_config(results, configs):
         row = f"{name:24}"
         for group in groups:
             part = [r for r in mine if (r["target"].startswith("fig7") if group == "fig7" else

@@ -260,19 +260,6 @@ class Behaviours:
             self._marginals = {}
         return self._scan_cached(members)
 
-    def scan_towards(self, members: Sequence[Member], reference: np.ndarray):
-        """``scan`` against one displacement given as flat features (an estimate
-        of where the person is heading) instead of picks.  Results are kept while
-        the same array is given."""
-        key = ("reference", id(reference))
-        if key != self._picks:
-            self._picks = key
-            self._held = reference  # alive while its id is the key
-            self._references = np.asarray(reference, dtype=DTYPE).reshape(1, self.size)
-            self._scanned = {}
-            self._marginals = {}
-        return self._scan_cached(members)
-
     def _scan_cached(self, members: Sequence[Member]):
         scanned = self._scanned
         todo = list(dict.fromkeys(m for m in members if m not in scanned))

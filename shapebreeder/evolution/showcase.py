@@ -101,6 +101,16 @@ class Showcase:
         self._features = np.vstack([self._features, features[None, :]])
 
 
+def _with_forced(behaviours: Behaviours, members: list[Member], forced: Iterable[int], count: int) -> Showcase:
+    """A showcase holding the forced indices first (up to ``count``)."""
+    showcase = Showcase(behaviours, count)
+    for index in forced:
+        if showcase.full:
+            break
+        showcase.force(index, members[index])
+    return showcase
+
+
 def choose_nine(
     behaviours: Behaviours,
     members: list[Member],
@@ -112,11 +122,7 @@ def choose_nine(
     """Forced indices first (up to ``count``), then live, distinct ones from
     ``ranked`` (best first).  The result may be short of ``count``: the caller
     fills it with fresh individuals through ``Showcase.offer``."""
-    showcase = Showcase(behaviours, count)
-    for index in forced:
-        if showcase.full:
-            break
-        showcase.force(index, members[index])
+    showcase = _with_forced(behaviours, members, forced, count)
     for index in ranked:
         if showcase.full or showcase.examined >= MAX_EXAMINED:
             break
@@ -142,11 +148,7 @@ def choose_diverse(
     rounds); each cluster shows its best-ranked member.  The result may be short
     of ``count``, as with ``choose_nine``.
     """
-    showcase = Showcase(behaviours, count)
-    for index in forced:
-        if showcase.full:
-            break
-        showcase.force(index, members[index])
+    showcase = _with_forced(behaviours, members, forced, count)
     slots = count - len(showcase.chosen)
     pool = pool or DIVERSE_POOL * max(1, slots)
     candidates: list[int] = []
