@@ -198,7 +198,9 @@ def test_search_sort_and_more_pages(watched: Watched, live_server):
     assert page.locator(".gallery-count").text_content() == f"27 matching “{tag} wave”"
     # A page of 24, then scrolling to the end (or Load more) brings the rest.
     page.wait_for_function("() => document.querySelectorAll('.gallery-card').length >= 24")
-    page.locator(".gallery-more").scroll_into_view_if_needed()
+    # Scrolled by script: the observer may already have loaded the rest (and hidden the
+    # button) when the first page's end was in view, which a locator scroll would wait on.
+    page.evaluate("() => document.querySelector('.gallery-more').scrollIntoView()")
     page.wait_for_function("() => document.querySelectorAll('.gallery-card').length === 27", timeout=READY_TIMEOUT_MS)
     assert cards(page)[0] == f"{tag} wave 26" and page.locator(".gallery-more").is_hidden()
 
