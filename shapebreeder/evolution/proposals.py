@@ -23,7 +23,7 @@ from .forest import CONSTANT
 from .guidance import Posterior
 from .operators import round_constant
 from .showcase import DEAD_REACH
-from .tuning import _unwrap, affine_fits, assemble, fit_constants, fitted_member
+from .tuning import affine_fits, assemble, fit_constants, fitted_member, unwrap
 
 # The first population of a visible start: candidates drawn per accepted one at
 # most, evaluated this many at a time; the share of samples that may clamp.
@@ -80,7 +80,7 @@ def fit(run, offspring: list[Member], reshaped: list[bool], picks: list[Member])
     explained = np.zeros(len(candidates))
     for component in range(run.width):
         roots = [m[component] for m in candidates]
-        inner = [_unwrap(run.forest, r) for r in roots]
+        inner = [unwrap(run.forest, r) for r in roots]
         a, b, _, part = affine_fits(behaviours, inner, reference, component, run.width)
         explained += part
         for k in range(len(candidates)):

@@ -5,14 +5,16 @@ from the pick only because its constants are wrong for the new shape.  Fitting
 them to the pick makes the change comparable: the person then judges the
 structure, not a bad scale.
 
-- ``fit_affine``: each tree f becomes a f + b, a and b in closed form (an
-  existing ``a * g + b`` at the root is re-fitted, not wrapped again);
+- ``affine_fits`` and ``fitted_member``: each tree g becomes a g + b, a and b in
+  closed form for many trees at once (an existing ``a * g + b`` at the root is
+  re-fitted, not wrapped again: ``unwrap``);
 - ``fit_constants``: a few Levenberg-Marquardt (damped Gauss-Newton) steps on all
   the member's constants, the Jacobian by finite differences.
 
-Both work on clamped displacements, as fitness does, and return the input member
-when fitting does not bring it closer.  Fitted constants are rounded to the run's
-significant digits.
+Both work on clamped displacements, as fitness does; ``fit_constants`` returns
+the input member when fitting does not bring it closer (the engine compares the
+affine fits itself, a generation at once).  Fitted constants are rounded to the
+run's significant digits.
 """
 
 from __future__ import annotations
@@ -30,33 +32,6 @@ MAX_FITTED_CONSTANTS = 8  # more and the finite-difference Jacobian costs too mu
 MAX_SCALE = 100.0
 INVISIBLE_OFFSET = 1e-3  # model units: a fitted offset below this is rounding noise
 DAMPING = 1e-3
-
-
-def fit_affine(behaviours: Behaviours, member: Member, reference: np.ndarray, digits: int | None) -> Member:
-    """``member`` with each tree f replaced by a f + b, a and b the least-squares
-    fit of its displacement to ``reference`` (flat features, as
-    ``Behaviours.features``).  Exact where nothing clamps; past the clamp it may
-    be no closer, so callers compare (the engine does, for a whole generation at
-    once).  An existing ``a * g + b`` at a root is fitted again, not wrapped."""
-    forest = behaviours.forest
-    roots = []
-    for component, root in enumerate(member):
-        inner = _unwrap(forest, root)
-        f_column, one_column, block = _columns(behaviours, inner, component, len(member))
-        target = reference[block]
-        # The 2 x 2 normal equations, in closed form (lstsq costs more than the rest).
-        ff, f1, one = float(f_column @ f_column), float(f_column @ one_column), float(one_column @ one_column)
-        fr, r1 = float(f_column @ target), float(one_column @ target)
-        determinant = ff * one - f1 * f1
-        if not determinant > 1e-9 * max(ff * one, 1e-30):
-            roots.append(root)  # f is constant (or zero): a scale says nothing new
-            continue
-        a = (fr * one - f1 * r1) / determinant
-        b = (ff * r1 - f1 * fr) / determinant
-        a = round_constant(float(np.clip(a, -MAX_SCALE, MAX_SCALE)), digits)
-        b = round_constant(float(np.clip(b, -behaviours.max_displacement, behaviours.max_displacement)), digits)
-        roots.append(_wrap(forest, inner, a, b, behaviours.tree_reach(inner)))
-    return tuple(roots)
 
 
 def fit_constants(
@@ -118,21 +93,7 @@ def _distance(behaviours: Behaviours, member: Member, reference: np.ndarray) -> 
     return float(difference @ difference)
 
 
-def _columns(behaviours: Behaviours, root: int, component: int, width: int):
-    """(f, 1) as columns in feature space for tree ``component`` of a member, and
-    the slice of the features that tree drives."""
-    values = behaviours.tree_values(root)
-    count = behaviours.samples.count
-    normals = behaviours.samples.normals
-    if behaviours.mode == "normal" and normals is not None:
-        along = np.broadcast_to(normals, (*behaviours.samples.shape, 3)).reshape(-1, 3).astype(np.float64)
-        return (values[:, None] * along).reshape(-1), along.reshape(-1), slice(None)
-    if width > 1:
-        return values, np.ones(count), slice(component * count, (component + 1) * count)
-    return values, np.ones(count), slice(None)
-
-
-def _unwrap(forest, root: int) -> int:
+def unwrap(forest, root: int) -> int:
     """g of a root ``a * g + b``, ``a * g`` or ``g + b`` (constants a, b); else the root."""
     nodes = forest.nodes
     key = nodes[root]
@@ -190,8 +151,9 @@ def affine_fits(
     member: (a, b, gain, explained), a g + b the least-squares fit to
     ``reference``, gain how much it lowers the squared distance against g as it
     is, and explained how much it lowers it against no displacement at all (so
-    the fitted distances rank by -explained).  Vectorised over the trees; like
-    ``fit_affine``, exact where nothing clamps."""
+    the fitted distances rank by -explained).  Vectorised over the trees; exact
+    where nothing clamps (past the clamp a fit may be no closer, so callers
+    compare)."""
     if values is None:
         values = behaviours.tree_matrix(roots).astype(np.float64)  # (trees, count)
     count = behaviours.samples.count
@@ -226,7 +188,7 @@ def fitted_member(behaviours: Behaviours, member: Member, scales, digits: int | 
     return tuple(
         _wrap(forest, inner, round_constant(float(a), digits), round_constant(float(b), digits),
               behaviours.tree_reach(inner))
-        for inner, (a, b) in zip((_unwrap(forest, root) for root in member), scales)
+        for inner, (a, b) in zip((unwrap(forest, root) for root in member), scales)
     )
 
 
@@ -241,7 +203,7 @@ def assemble(behaviours: Behaviours, members, reference: np.ndarray, digits: int
     if behaviours.mode != "axes" or not members:
         return None
     forest = behaviours.forest
-    trees = list(dict.fromkeys(_unwrap(forest, root) for member in members for root in member))
+    trees = list(dict.fromkeys(unwrap(forest, root) for member in members for root in member))
     chosen = []
     values = behaviours.tree_matrix(trees).astype(np.float64)
     count = behaviours.samples.count

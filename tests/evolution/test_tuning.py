@@ -9,7 +9,7 @@ from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.forest import Forest
 from shapebreeder.evolution.samples import model_samples, paper_grid
 from shapebreeder.evolution.tidy import Tidy
-from shapebreeder.evolution.tuning import affine_fits, assemble, fit_affine, fit_constants
+from shapebreeder.evolution.tuning import affine_fits, assemble, fit_constants, fitted_member, unwrap
 from shapebreeder.expr.parse import parse
 from shapebreeder.expr.tree import to_text
 
@@ -24,6 +24,15 @@ def behaviours_for(mode: str, on_model: bool = True):
 
 def member(forest, *texts):
     return tuple(forest.add(parse(text)) for text in texts)
+
+
+def fit_affine(behaviours, m, reference, digits):
+    """The engine's path (proposals.fit): each tree's a g + b, then the member."""
+    scales = []
+    for component, root in enumerate(m):
+        a, b, _, _ = affine_fits(behaviours, [unwrap(behaviours.forest, root)], reference, component, len(m))
+        scales.append((a[0], b[0]))
+    return fitted_member(behaviours, m, scales, digits)
 
 
 def distance(behaviours, m, reference) -> float:
@@ -60,17 +69,20 @@ def test_axes_fits_each_tree_to_its_own_component():
     assert fitted == pick
 
 
-def test_vectorised_fits_agree_with_one_at_a_time():
+def test_vectorised_fits_agree_with_least_squares():
     forest, behaviours = behaviours_for("uniform")
     reference = behaviours.features(member(forest, "sin(x) * 0.6 - 0.1")).astype(np.float64)
     roots = [forest.add(parse(text)) for text in ("sin(x)", "x", "cos(z) * y", "t")]
     a, b, gain, explained = affine_fits(behaviours, roots, reference)
     for k, root in enumerate(roots):
-        fitted = fit_affine(behaviours, (root,), reference, digits=None)
-        before, after = distance(behaviours, (root,), reference), distance(behaviours, fitted, reference)
-        assert gain[k] == pytest.approx(before - after, rel=1e-4, abs=1e-3)
-        nothing = float(reference @ reference)
-        assert explained[k] == pytest.approx(nothing - after, rel=1e-4, abs=1e-3)
+        # uniform: the features repeat g on x, y and z; numpy's lstsq on (g, 1) columns
+        g = behaviours.features((root,)).astype(np.float64)
+        (a_k, b_k), *_ = np.linalg.lstsq(np.stack([g, np.ones_like(g)], axis=1), reference, rcond=None)
+        assert (a[k], b[k]) == pytest.approx((a_k, b_k), rel=1e-4, abs=1e-6)
+        after = reference - (a_k * g + b_k)
+        before = reference - g
+        assert gain[k] == pytest.approx(before @ before - after @ after, rel=1e-4, abs=1e-3)
+        assert explained[k] == pytest.approx(reference @ reference - after @ after, rel=1e-4, abs=1e-3)
 
 
 @settings(max_examples=30, deadline=None)
