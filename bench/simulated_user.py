@@ -228,6 +228,7 @@ def run(job: Job) -> dict:
     scale = rms(goal)
     user = random.Random(job.seed * 7919 + 1)
     closest, dead_cells, duplicates, cells, seconds = [], 0, 0, 0, 0.0
+    offenders: list[str] = []  # the dead and duplicate cells' equations, for whoever chases them
     seen: dict[str, tuple[np.ndarray, bool]] = {}  # the last nine's fields, by genome
 
     began = time.process_time()
@@ -242,8 +243,10 @@ def run(job: Job) -> dict:
             cells += 1
             if dead(field, finite):
                 dead_cells += 1
+                offenders.append(f"dead at pick {k}: {genome_text(individual.genome)}")
             elif any(looks_alike(field, other) for other in fields):
                 duplicates += 1
+                offenders.append(f"duplicate at pick {k}: {genome_text(individual.genome)}")
             fields.append(field)
             distances.append(rms(field - goal) / scale)
         seen = now
@@ -263,7 +266,7 @@ def run(job: Job) -> dict:
     return {
         "config": job.config, "target": job.target["name"], "mode": target.mode, "seed": job.seed,
         "closest": closest, "dead": dead_cells, "duplicates": duplicates, "cells": cells,
-        "seconds": seconds, "steps": job.picks + 1, "best": genome_text(best),
+        "seconds": seconds, "steps": job.picks + 1, "best": genome_text(best), "offenders": offenders,
     }  # fmt: skip
 
 
