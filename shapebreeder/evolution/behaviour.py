@@ -220,6 +220,17 @@ class Behaviours:
         parts = rows.reshape(len(rows), 3 if self.mode == "axes" else 1, -1)
         return np.abs(parts - parts.mean(axis=2, keepdims=True)).max(axis=(1, 2), initial=0.0)
 
+    def motion_by_time(self, rows: np.ndarray) -> np.ndarray:
+        """``motion`` at each time of the samples: (rows, times), each the largest
+        |component - its mean over every sample| at that time.  Only for samples
+        with ``times``."""
+        rows = np.atleast_2d(rows)
+        times = self.times
+        if self._with_normals:  # (vertices, times, 3) per row
+            return np.abs(rows.reshape(len(rows), -1, times, 3)).max(axis=(1, 3), initial=0.0)
+        parts = rows.reshape(len(rows), 3 if self.mode == "axes" else 1, -1, times)
+        return np.abs(parts - parts.mean(axis=(2, 3), keepdims=True)).max(axis=(1, 2), initial=0.0)
+
     def tree_reach(self, root: int) -> float:
         """The largest finite |value| of one tree over the samples (0 if none)."""
         self._ensure([root])

@@ -22,7 +22,7 @@ from .forest import Forest
 from .operators import make_toolbox
 from . import proposals
 from .params import Params
-from .samples import samples_for
+from .samples import samples_for, view_samples_for
 from .showcase import Showcase, choose_diverse, choose_nine
 from .state import Round, State
 from .strategies import Strategy, strategy_for
@@ -59,8 +59,10 @@ class _Run:
         self.toolbox = make_toolbox(params, self.rng, strategy)
         self.forest = forest
         self.converter = TreeConverter(forest)
-        samples = samples_for(strategy, _checked_model(model))
-        self.behaviours = Behaviours(forest, samples, params.mode, params.max_displacement)
+        model = _checked_model(model)
+        self.behaviours = Behaviours(forest, samples_for(strategy, model), params.mode, params.max_displacement)
+        view = view_samples_for(strategy, model)
+        self.view = None if view is None else Behaviours(forest, view, params.mode, params.max_displacement)
         self._tidy: Tidy | None = None
         self._tidy_below = len(forest)  # what earlier steps stored was tidied then
         self._scores: dict[Member, tuple[float, float]] = {}
@@ -161,7 +163,7 @@ class _Run:
 
     def showcase(self, members: list[Member], forced: list[int], ranked: Sequence[int], reach) -> Showcase:
         choose = choose_diverse if self.strategy.showcase == "diverse" else choose_nine
-        return choose(self.behaviours, members, forced, ranked, reach, self.params.shown)
+        return choose(self.behaviours, members, forced, ranked, reach, self.params.shown, self.view)
 
     def fill(
         self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int

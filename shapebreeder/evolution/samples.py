@@ -25,6 +25,12 @@ MAX_MODEL_SAMPLES = 10_000  # vertices x times, the paper's budget of points
 # 1,000 of its vertices, and fitting costs in proportion).
 LOOP_TIMES = (-7.5, -2.5, 2.5, 7.5)
 LOOP_SAMPLES = 4_000
+# What the showcase checks its nine on before showing them (strategy samples
+# "loop"): the same 1,000 vertices at sixteen times over the loop, so that a
+# cell that only moves, or only differs from another, at a moment the four
+# fitness times happen to hit is not shown as if it did throughout.
+VIEW_TIMES = tuple(-10.0 + 1.25 * (k + 0.5) for k in range(16))
+VIEW_SAMPLES = 16_000
 
 
 @dataclass(frozen=True)
@@ -80,3 +86,11 @@ def samples_for(strategy: Strategy, model: Any = None) -> Samples:
     if strategy.samples == "loop":
         return model_samples(model, LOOP_TIMES, LOOP_SAMPLES)
     return model_samples(model, MODEL_TIMES)
+
+
+def view_samples_for(strategy: Strategy, model: Any = None) -> Samples | None:
+    """Where the showcase checks what it shows (see VIEW_TIMES), or None: only
+    strategies measuring over the loop on a model have a view to check."""
+    if model is None or strategy.samples != "loop" or len(np.asarray(model.vertices).reshape(-1, 3)) == 0:
+        return None
+    return model_samples(model, VIEW_TIMES, VIEW_SAMPLES)

@@ -11,7 +11,13 @@ to be shown, then the best of the rest by fitness, skipping
 - look-alikes: an individual whose displacement differs from one already shown by
   less than ``SAME_BEHAVIOUR`` = 0.05 at every sample (max-abs difference); the
   showcase keeps a margin and shows only cells ``APART`` = 0.075 apart, and on
-  the model's samples apart at half of their times at least.
+  the model's samples apart at half of their times at least (and, with the same
+  margin, only cells that move by ``MOVES`` = 0.075);
+- with a view to check on (``samples.VIEW_TIMES``, strategies measuring over the
+  time loop): cells that move visibly at fewer than a quarter of its sixteen
+  times, or are apart from a cell shown at fewer than half of them.  The four
+  fitness times can each hit a moment -- a spike of log(cos(t)), a step of
+  floor(t) -- that the person sees for a blink of the loop.
 
 Why 0.05 for both: models are normalised to a largest extent of 10 units, and a
 cell of the grid is about 300 px across, so 0.05 units is 0.5% of the model, about
@@ -40,9 +46,14 @@ SAME_BEHAVIOUR = 0.05
 # distinct at the times and vertices between (bench/simulated_user.py checks on
 # its own, denser ones).
 APART = 1.5 * SAME_BEHAVIOUR
+# Likewise a cell shown moves by half as much again as DEAD_REACH (a cell at
+# 0.0500 on the samples was at 0.0499 on every vertex).
+MOVES = 1.5 * DEAD_REACH
 # On samples at a few times (the model's), two cells are apart only if they are
 # at half of those times at least: a difference that shows for a moment of the
 # loop (a floor(t) term, say) does not make a cell worth a ninth of the screen.
+# The view's test: moving visibly at this share of its times at least.
+VIEW_LIVE_SHARE = 0.25
 # Candidates whose displacements are computed before giving up on the population
 # (the engine then shows fresh random individuals instead).
 MAX_EXAMINED = 300
@@ -51,13 +62,18 @@ MAX_EXAMINED = 300
 class Showcase:
     """The individuals chosen so far, and the test a newcomer must pass."""
 
-    def __init__(self, behaviours: Behaviours, count: int):
+    def __init__(self, behaviours: Behaviours, count: int, view: Behaviours | None = None):
         self.behaviours = behaviours
         self.count = count
+        self.view = view
         self.chosen: list[int] = []
         self._members: set[Member] = set()
         self._features = np.empty((0, behaviours.size), dtype=np.float32)
+        self._seen = None if view is None else np.empty((0, view.size), dtype=np.float32)
         self.examined = 0
+
+    def __contains__(self, member: Member) -> bool:
+        return member in self._members
 
     @property
     def full(self) -> bool:
@@ -65,17 +81,33 @@ class Showcase:
 
     def force(self, index: int, member: Member) -> None:
         """Show ``member`` whatever it does (a pick, a seed)."""
-        self._accept(index, member, self.behaviours.features(member))
+        self._accept(index, member, self.behaviours.features(member), self._in_view(member)[0])
 
     def offer(self, index: int, member: Member, reach: float | None = None) -> bool:
         """Show ``member`` if it is live and unlike every one shown; say whether."""
         if self.full:
             return False
         features = self.admissible(member, reach)
-        if features is None:
+        return features is not None and self.take(index, member, features)
+
+    def take(self, index: int, member: Member, features: np.ndarray) -> bool:
+        """Show ``member``, found live and distinct on the samples (``features``),
+        if the view agrees; say whether."""
+        if self.full:
             return False
-        self._accept(index, member, features)
+        seen, live = self._in_view(member)
+        if not live or (seen is not None and len(self._seen) and _alike_any(self._seen, seen, self.view)):
+            return False
+        self._accept(index, member, features, seen)
         return True
+
+    def _in_view(self, member: Member) -> tuple[np.ndarray | None, bool]:
+        """(``member``'s features in the view, whether it is live there); (None, True) without a view."""
+        if self.view is None:
+            return None, True
+        clamped, finite = self.view.batch([member])
+        moving = int((self.view.motion_by_time(clamped)[0] >= MOVES).sum())
+        return clamped[0], bool(finite[0]) and moving >= math.ceil(VIEW_LIVE_SHARE * self.view.times)
 
     def admissible(self, member: Member, reach: float | None = None) -> np.ndarray | None:
         """``member``'s features if it is live and unlike every one shown, else None."""
@@ -84,7 +116,7 @@ class Showcase:
         self.examined += 1
         clamped, finite = self.behaviours.batch([member])
         features = clamped[0]
-        if not finite[0] or float(self.behaviours.motion(features)[0]) < DEAD_REACH:
+        if not finite[0] or float(self.behaviours.motion(features)[0]) < MOVES:
             return None
         if len(self._features) and _alike_any(self._features, features, self.behaviours):
             return None
@@ -95,15 +127,19 @@ class Showcase:
         """Features of the chosen, one row each."""
         return self._features
 
-    def _accept(self, index: int, member: Member, features: np.ndarray) -> None:
+    def _accept(self, index: int, member: Member, features: np.ndarray, seen: np.ndarray | None) -> None:
         self.chosen.append(index)
         self._members.add(member)
         self._features = np.vstack([self._features, features[None, :]])
+        if seen is not None:
+            self._seen = np.vstack([self._seen, seen[None, :]])
 
 
-def _with_forced(behaviours: Behaviours, members: list[Member], forced: Iterable[int], count: int) -> Showcase:
+def _with_forced(
+    behaviours: Behaviours, members: list[Member], forced: Iterable[int], count: int, view: Behaviours | None
+) -> Showcase:
     """A showcase holding the forced indices first (up to ``count``)."""
-    showcase = Showcase(behaviours, count)
+    showcase = Showcase(behaviours, count, view)
     for index in forced:
         if showcase.full:
             break
@@ -118,11 +154,13 @@ def choose_nine(
     ranked: Iterable[int],
     reach: np.ndarray | None,
     count: int = 9,
+    view: Behaviours | None = None,
 ) -> Showcase:
     """Forced indices first (up to ``count``), then live, distinct ones from
     ``ranked`` (best first).  The result may be short of ``count``: the caller
-    fills it with fresh individuals through ``Showcase.offer``."""
-    showcase = _with_forced(behaviours, members, forced, count)
+    fills it with fresh individuals through ``Showcase.offer``.  ``view``: where
+    the showcase checks what it shows (see the module's docstring), or None."""
+    showcase = _with_forced(behaviours, members, forced, count, view)
     for index in ranked:
         if showcase.full or showcase.examined >= MAX_EXAMINED:
             break
@@ -137,6 +175,7 @@ def choose_diverse(
     ranked: Iterable[int],
     reach: np.ndarray | None,
     count: int = 9,
+    view: Behaviours | None = None,
     pool: int = 0,
 ) -> Showcase:
     """Forced indices first, then one individual from each cluster of the best
@@ -148,18 +187,18 @@ def choose_diverse(
     rounds); each cluster shows its best-ranked member.  The result may be short
     of ``count``, as with ``choose_nine``.
     """
-    showcase = _with_forced(behaviours, members, forced, count)
+    showcase = _with_forced(behaviours, members, forced, count, view)
     slots = count - len(showcase.chosen)
     pool = pool or DIVERSE_POOL * max(1, slots)
     candidates: list[int] = []
     rows = np.empty((pool, behaviours.size), dtype=np.float32)
-    seen = set(showcase._members)
+    seen: set[Member] = set()
     ranked = iter(ranked)
     while slots > 0 and len(candidates) < pool and showcase.examined < MAX_EXAMINED:
         batch = []
         for index in ranked:
             member = members[index]
-            if member in seen or (reach is not None and reach[index] < DEAD_REACH):
+            if member in seen or member in showcase or (reach is not None and reach[index] < DEAD_REACH):
                 continue
             seen.add(member)
             batch.append(index)
@@ -169,7 +208,7 @@ def choose_diverse(
             break
         showcase.examined += len(batch)
         clamped, finite = behaviours.batch([members[k] for k in batch])
-        live = finite & (behaviours.motion(clamped) >= DEAD_REACH)
+        live = finite & (behaviours.motion(clamped) >= MOVES)
         for index, features, ok in zip(batch, clamped, live):
             if not ok or len(candidates) >= pool:
                 continue
@@ -182,22 +221,23 @@ def choose_diverse(
     rows = rows[: len(candidates)]
     if len(candidates) <= slots:
         for index, features in zip(candidates, rows):
-            showcase._accept(index, members[index], features)
+            showcase.take(index, members[index], features)
         return showcase
     points = np.stack(rows).astype(np.float64)
     labels = _clusters(points, showcase.features.astype(np.float64), slots)
     accepted = set()
     for cluster in range(slots):
         for position in np.flatnonzero(labels == cluster):  # ranked order: best first
-            if not _alike_any(showcase.features, rows[position], behaviours):
-                showcase._accept(candidates[position], members[candidates[position]], rows[position])
+            if not _alike_any(showcase.features, rows[position], behaviours) and showcase.take(
+                candidates[position], members[candidates[position]], rows[position]
+            ):
                 accepted.add(position)
                 break
     for position, index in enumerate(candidates):  # a cluster whose members all looked alike to others
         if showcase.full:
             break
         if position not in accepted and not _alike_any(showcase.features, rows[position], behaviours):
-            showcase._accept(index, members[index], rows[position])
+            showcase.take(index, members[index], rows[position])
     return showcase
 
 

@@ -9,8 +9,8 @@ from shapebreeder.evolution import Params, State, start, step
 from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.forest import Forest
 from shapebreeder.evolution.guidance import Posterior
-from shapebreeder.evolution.samples import model_samples
-from shapebreeder.evolution.showcase import DEAD_REACH, SAME_BEHAVIOUR, choose_diverse
+from shapebreeder.evolution.samples import LOOP_SAMPLES, LOOP_TIMES, VIEW_SAMPLES, VIEW_TIMES, model_samples
+from shapebreeder.evolution.showcase import DEAD_REACH, SAME_BEHAVIOUR, choose_diverse, choose_nine
 from shapebreeder.evolution.state import Round
 from shapebreeder.evolution.strategies import GUIDED, STRATEGIES, Strategy, strategy_for
 from shapebreeder.expr.parse import parse
@@ -73,16 +73,66 @@ def test_diverse_showcase_spreads_over_clusters():
     assert families == {0, 1, 2}
 
 
+# 1 within a quarter of a time unit of t = 2.5 (mod 5), else 0: LOOP_TIMES all
+# hit it, the view's sixteen times never do.
+BLINK = "floor(cos(1.256637 * (t - 2.5)) * 0.5 + 0.525)"
+
+
+def loop_and_view(mode="uniform"):
+    forest = Forest()
+    sphere = sphere_model(300)
+    loop = Behaviours(forest, model_samples(sphere, LOOP_TIMES, LOOP_SAMPLES), mode, 5.0)
+    return forest, loop, Behaviours(forest, model_samples(sphere, VIEW_TIMES, VIEW_SAMPLES), mode, 5.0)
+
+
+@pytest.mark.parametrize("choose", [choose_diverse, choose_nine])
+def test_the_showcase_checks_its_cells_over_the_whole_loop(choose):
+    forest, loop, view = loop_and_view()
+    texts = [f"0.8 * sin(x) * {BLINK}", "0.5 * sin(x)", f"0.5 * sin(x) + 0.6 * cos(y) * {BLINK}", "0.4 * cos(z)"]
+    members = add(forest, *texts)
+    # On the four fitness times all four are live and distinct...
+    assert set(choose(loop, members, [], range(4), None, 4).chosen) == {0, 1, 2, 3}
+    # ...but the first only blinks, and the third looks like the second most of the loop.
+    chosen = choose(loop, members, [], range(4), None, 4, view).chosen
+    assert 0 not in chosen and 1 in chosen and 3 in chosen and not {1, 2} <= set(chosen)
+
+
+def test_a_forced_cell_is_shown_even_when_it_only_blinks():
+    forest, loop, view = loop_and_view()
+    members = add(forest, f"0.8 * sin(x) * {BLINK}", "0.5 * cos(y)")
+    assert choose_diverse(loop, members, [0], [1], None, 2, view).chosen == [0, 1]
+
+
+def test_motion_by_time_sees_each_moment():
+    forest, loop, view = loop_and_view("axes")
+    (member,) = [(forest.add(parse("sin(x)")), forest.add(parse(BLINK)), forest.add(parse("0.0")))]
+    rows = loop.batch([member])[0]
+    # x moves everywhere at every time; the blink shifts y rigidly at every fitness time
+    moving = loop.motion_by_time(rows)[0]
+    assert moving.shape == (4,) and (moving > 0.5).all()
+    (still,) = [(forest.add(parse("0.3")), forest.add(parse(BLINK)), forest.add(parse("0.0")))]
+    # a rigid shift, the same at every time: no motion at all
+    assert loop.motion_by_time(loop.batch([still])[0])[0].max() < 1e-6
+    assert view.motion_by_time(view.batch([still])[0])[0].max() < 1e-6
+
+
 def test_guided_run_shows_nine_distinct_live_individuals_with_the_pick(model):
+    # Checked on every vertex at times other than the engine's (between its view's).
+    times = tuple(-10.0 + 20.0 * (k + 0.3) / 23 for k in range(23))
+
+    def check(state):
+        behaviours = Behaviours(state.forest, model_samples(model, times, 10**6), "uniform", 5.0)
+        shown = [state.members[state.ids.index(i)] for i in state.shown_ids]
+        assert_live_and_distinct(behaviours, shown)
+        assert (behaviours.motion(behaviours.batch(shown)[0]) >= DEAD_REACH).all()
+
     state = start(guided_params(), model=model)
-    behaviours = Behaviours(state.forest, model_samples(model, (-7.5, -2.5, 2.5, 7.5), 4000), "uniform", 5.0)
-    assert_live_and_distinct(behaviours, [state.members[state.ids.index(i)] for i in state.shown_ids])
+    check(state)
     for k in range(5):
         pick = state.shown_ids[(k * 4) % 9]
         state = step(state, [pick], model=model)
         assert state.shown_ids[0] == pick and len(state.shown_ids) == 9
-        behaviours = Behaviours(state.forest, model_samples(model, (-7.5, -2.5, 2.5, 7.5), 4000), "uniform", 5.0)
-        assert_live_and_distinct(behaviours, [state.members[state.ids.index(i)] for i in state.shown_ids])
+        check(state)
 
 
 def test_guided_runs_are_reproducible_from_the_seed(model):
