@@ -196,6 +196,14 @@ def targets(viewer: Viewer, per_mode: int, figure_7: int) -> list[dict]:
     return out
 
 
+KINDS = (*MODES, "fig7")
+
+
+def kind(target: dict) -> str:
+    """The kind of a target: its mode, or fig7 for the paper's Figure 7 equations."""
+    return "fig7" if target["name"].startswith("fig7") else target["genome"]["mode"]
+
+
 # --- one run -------------------------------------------------------------------------
 
 
@@ -300,7 +308,7 @@ def summarise(results: list[dict], configs: list[str], picks: int) -> str:
 
 
 def by_mode(results: list[dict], configs: list[str], picks: int) -> str:
-    groups = ["uniform", "axes", "normal", "fig7"]
+    groups = KINDS
     head = f"{'median after ' + str(picks) + ' picks':24}" + "".join(f"{g:>9}" for g in groups)
     lines = [head, "-" * len(head)]
     for name, mine in _by_config(results, configs):
@@ -322,6 +330,7 @@ def main() -> int:
     parser.add_argument("--targets-per-mode", type=int, help=f"random targets per mode (default {TARGETS_PER_MODE})")
     parser.add_argument("--seeds", type=int, help=f"runs per target (default {SEEDS})")
     parser.add_argument("--json", help="also write every run's result to this file")
+    parser.add_argument("--kinds", help="only these kinds of target, comma-separated: " + ", ".join(KINDS))
     args = parser.parse_args()
     configs = list(ABLATION) if args.ablation else [c for c in args.configs.split(",") if c]
     unknown = [c for c in configs if c not in CONFIGS]
@@ -332,7 +341,13 @@ def main() -> int:
     seeds = seeds if args.seeds is None else args.seeds
     chosen = targets(Viewer(human(), Params().max_displacement), per_mode, figure_7)
     jobs = [Job(c, t, 1000 + 17 * k + s, picks) for c in configs for k, t in enumerate(chosen) for s in range(seeds)]
-    print(f"{len(chosen)} targets x {seeds} seed(s) x {len(configs)} configuration(s), {picks} picks each, "
+    if args.kinds:  # after numbering, so each run keeps its seed from the whole set
+        kinds = set(args.kinds.split(","))
+        if kinds - set(KINDS):
+            parser.error(f"unknown kind(s): {', '.join(sorted(kinds - set(KINDS)))}")
+        jobs = [job for job in jobs if kind(job.target) in kinds]
+    print(f"{len(chosen)} targets x {seeds} seed(s) x {len(configs)} configuration(s)"
+          f"{' (kinds ' + args.kinds + ')' if args.kinds else ''}: {len(jobs)} runs, {picks} picks each, "
           f"{args.processes} processes")  # fmt: skip
     began = time.perf_counter()
     if args.processes > 1:

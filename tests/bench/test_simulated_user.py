@@ -56,6 +56,7 @@ def test_targets_are_live_and_the_same_every_time(bench, viewer):
     assert len(chosen) == 9 and chosen == bench.targets(viewer, 2, 3)
     for target in chosen[:6]:
         assert not bench.dead(*viewer.field(validate_genome(target["genome"])))
+    assert [bench.kind(t) for t in chosen] == ["uniform"] * 2 + ["axes"] * 2 + ["normal"] * 2 + ["fig7"] * 3
 
 
 @pytest.mark.parametrize("config", ["paper", "guided"])
@@ -65,6 +66,7 @@ def test_a_short_run_reports_what_the_table_needs(bench, viewer, config):
     assert len(result["closest"]) == 4 and result["cells"] == 36
     assert all(0.0 <= d < 10.0 for d in result["closest"])
     assert 0 <= result["dead"] + result["duplicates"] <= result["cells"]
+    assert len(result["offenders"]) == result["dead"] + result["duplicates"]
     table = bench.summarise([result], [config], 3)
     assert config in table and "<0.3" in table
     assert np.isfinite(result["seconds"]) and result["best"]
