@@ -52,6 +52,7 @@ EXTEND_PRODUCTS = 0.4  # the share of terms that multiply the pick (pick * g)
 EXTEND_MAX_NODES = 150
 PRODUCT_MAX_NODES = 60
 VISIBLE_SPREAD = 0.2
+SINGLE_AXIS_SHARE = 0.5  # of fresh members in mode axes: one component moving (rooted_member)
 # Offspring fitted by Gauss-Newton per generation (the best after the affine fit).
 GAUSS_NEWTON_FITS = 1
 
@@ -205,6 +206,12 @@ def rooted_member(run) -> Member:
         if draw < 0.5 and run.forest.heights[root] < run.params.height_limit:
             root = run.forest.node(("sin" if draw < 0.25 else "cos", root))
         roots.append(root)
+    if run.width > 1 and run.rng.random() < SINGLE_AXIS_SHARE:
+        # One component moving, the others still: in mode axes a cell that moves
+        # the model along one axis only, so a pick says which axis.
+        keep = run.rng.randrange(run.width)
+        still = run.forest.node((CONSTANT, 0.0))
+        roots = [root if k == keep else still for k, root in enumerate(roots)]
     if run.rng.random() < GENTLE_SHARE:
         # A gentle version: a person may want the shape only a little deformed.
         scale = run.forest.node((CONSTANT, round_constant(run.rng.uniform(*GENTLE_SCALE), 2)))

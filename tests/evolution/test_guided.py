@@ -7,7 +7,7 @@ import pytest
 
 from shapebreeder.evolution import Params, State, start, step
 from shapebreeder.evolution.behaviour import Behaviours
-from shapebreeder.evolution.forest import Forest
+from shapebreeder.evolution.forest import CONSTANT, Forest
 from shapebreeder.evolution.guidance import Posterior
 from shapebreeder.evolution.samples import LOOP_SAMPLES, LOOP_TIMES, VIEW_SAMPLES, VIEW_TIMES, model_samples
 from shapebreeder.evolution.showcase import DEAD_REACH, SAME_BEHAVIOUR, choose_diverse, choose_nine
@@ -170,6 +170,13 @@ def test_guided_other_modes(mode, model):
         state = step(state, [state.shown_ids[k]], model=model)
     assert len(state.shown) == 9
     assert State.from_json(json.loads(json.dumps(state.to_json()))).to_json() == state.to_json()
+
+
+def test_a_guided_start_in_mode_axes_moves_one_axis_in_some_cells(model):
+    state = start(guided_params(mode="axes", population=60), model=model)
+    still = [sum(state.forest.nodes[root] == (CONSTANT, 0.0) for root in member) for member in state.members]
+    # About half the first population moves along one axis only (the pick then says which).
+    assert 0.25 * len(still) <= sum(s == 2 for s in still) <= 0.75 * len(still)
 
 
 def test_guided_without_a_model_uses_the_grid():
