@@ -199,9 +199,10 @@ def targets(viewer: Viewer, per_mode: int, figure_7: int) -> list[dict]:
 KINDS = (*MODES, "fig7")
 
 
-def kind(target: dict) -> str:
-    """The kind of a target: its mode, or fig7 for the paper's Figure 7 equations."""
-    return "fig7" if target["name"].startswith("fig7") else target["genome"]["mode"]
+def kind(name: str, mode: str) -> str:
+    """The kind of a target (by its name and mode): the mode, or fig7 for the
+    paper's Figure 7 equations."""
+    return "fig7" if name.startswith("fig7") else mode
 
 
 # --- one run -------------------------------------------------------------------------
@@ -314,8 +315,7 @@ def by_mode(results: list[dict], configs: list[str], picks: int) -> str:
     for name, mine in _by_config(results, configs):
         row = f"{name:24}"
         for group in groups:
-            part = [r for r in mine if (r["target"].startswith("fig7") if group == "fig7" else
-                                        (r["mode"] == group and not r["target"].startswith("fig7")))]
+            part = [r for r in mine if kind(r["target"], r["mode"]) == group]
             row += f"{np.median([r['closest'][picks] for r in part]):9.3f}" if part else f"{'-':>9}"
         lines.append(row)
     return "\n".join(lines)
@@ -345,7 +345,7 @@ def main() -> int:
         kinds = set(args.kinds.split(","))
         if kinds - set(KINDS):
             parser.error(f"unknown kind(s): {', '.join(sorted(kinds - set(KINDS)))}")
-        jobs = [job for job in jobs if kind(job.target) in kinds]
+        jobs = [job for job in jobs if kind(job.target["name"], job.target["genome"]["mode"]) in kinds]
     print(f"{len(chosen)} targets x {seeds} seed(s) x {len(configs)} configuration(s)"
           f"{' (kinds ' + args.kinds + ')' if args.kinds else ''}: {len(jobs)} runs, {picks} picks each, "
           f"{args.processes} processes")  # fmt: skip

@@ -49,10 +49,11 @@ APART = 1.5 * SAME_BEHAVIOUR
 # Likewise a cell shown moves by half as much again as DEAD_REACH (a cell at
 # 0.0500 on the samples was at 0.0499 on every vertex).
 MOVES = 1.5 * DEAD_REACH
-# On samples at a few times (the model's), two cells are apart only if they are
-# at half of those times at least: a difference that shows for a moment of the
-# loop (a floor(t) term, say) does not make a cell worth a ninth of the screen.
-# The view's test: moving visibly at this share of its times at least.
+# On samples at a few times (the model's, the view's), two cells are apart only
+# if they are at half of those times at least (``_alike_any``): a difference that
+# shows for a moment of the loop (a floor(t) term, say) does not make a cell
+# worth a ninth of the screen.  Likewise a cell is live in the view only if it
+# moves by MOVES at this share of the view's times at least.
 VIEW_LIVE_SHARE = 0.25
 # Candidates whose displacements are computed before giving up on the population
 # (the engine then shows fresh random individuals instead).

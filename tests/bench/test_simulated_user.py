@@ -56,7 +56,7 @@ def test_targets_are_live_and_the_same_every_time(bench, viewer):
     assert len(chosen) == 9 and chosen == bench.targets(viewer, 2, 3)
     for target in chosen[:6]:
         assert not bench.dead(*viewer.field(validate_genome(target["genome"])))
-    assert [bench.kind(t) for t in chosen] == ["uniform"] * 2 + ["axes"] * 2 + ["normal"] * 2 + ["fig7"] * 3
+    assert [bench.kind(t["name"], t["genome"]["mode"]) for t in chosen] == ["uniform"] * 2 + ["axes"] * 2 + ["normal"] * 2 + ["fig7"] * 3
 
 
 @pytest.mark.parametrize("config", ["paper", "guided"])
