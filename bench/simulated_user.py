@@ -330,8 +330,12 @@ def main() -> int:
     parser.add_argument("--targets-per-mode", type=int, help=f"random targets per mode (default {TARGETS_PER_MODE})")
     parser.add_argument("--seeds", type=int, help=f"runs per target (default {SEEDS})")
     parser.add_argument("--json", help="also write every run's result to this file")
+    parser.add_argument("--model", type=Path, help="another model's JSON (default: the human, shapebreeder/models)")
     parser.add_argument("--kinds", help="only these kinds of target, comma-separated: " + ", ".join(KINDS))
     args = parser.parse_args()
+    if args.model is not None:
+        global HUMAN  # read by human(); worker processes fork with it
+        HUMAN = args.model
     configs = list(ABLATION) if args.ablation else [c for c in args.configs.split(",") if c]
     unknown = [c for c in configs if c not in CONFIGS]
     if unknown:
