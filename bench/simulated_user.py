@@ -105,7 +105,7 @@ DEFAULT_CONFIGS = ("paper", "guided")
 
 def human() -> meshes.Mesh:
     """The default model as the API hands it to the engine."""
-    return meshes.subsample(meshes.normalise(meshes.parse_model(json.loads(HUMAN.read_text()))))
+    return meshes.fitness_mesh(HUMAN.read_text())
 
 
 class Viewer:

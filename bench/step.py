@@ -196,7 +196,7 @@ def human():
     from shapebreeder import meshes
 
     path = Path(__file__).resolve().parent.parent / "shapebreeder" / "models" / "human.json"
-    return meshes.subsample(meshes.normalise(meshes.parse_model(json.loads(path.read_text()))))
+    return meshes.fitness_mesh(path.read_text())
 
 
 def main() -> int:

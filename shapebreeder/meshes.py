@@ -8,6 +8,7 @@ nothing of HTTP or the database.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -185,6 +186,12 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         np.add.at(normals, faces[:, i], face_normals)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def fitness_mesh(geometry: str) -> Mesh:
+    """A stored model's JSON text as the engine measures it: parsed, normalised,
+    at most 10,000 vertices."""
+    return subsample(normalise(parse_model(json.loads(geometry))))
 
 
 def subsample(mesh: Mesh, limit: int = 10_000) -> Mesh:

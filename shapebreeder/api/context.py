@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from collections import OrderedDict
 
 from flask import current_app
 
-from ..meshes import Mesh, normalise, parse_model, subsample
+from ..meshes import Mesh, fitness_mesh
 from ..storage import models as model_store
 from ..storage.db import Database
 
@@ -28,7 +27,7 @@ def model_mesh(model_id: str) -> Mesh:
     mesh = cache.get(model_id)
     if mesh is None:
         row = model_store.get(database(), model_id)
-        mesh = subsample(normalise(parse_model(json.loads(row.geometry))))
+        mesh = fitness_mesh(row.geometry)
         cache[model_id] = mesh
         while len(cache) > MESH_CACHE_SIZE:
             cache.popitem(last=False)

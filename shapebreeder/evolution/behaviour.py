@@ -185,13 +185,7 @@ class Behaviours:
     def tree_values(self, root: int) -> np.ndarray:
         """One tree's values at every sample, flat float64, non-finite as 0 and
         clamped to ±max_displacement (what a component of its displacement can be)."""
-        self._ensure([root])
-        value = self._values[root]
-        with np.errstate(all="ignore"):
-            value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
-        limit = self.max_displacement
-        value = np.minimum(np.maximum(value, -limit), limit)
-        return np.broadcast_to(value, self.samples.shape).astype(np.float64).reshape(-1)
+        return self.tree_matrix([root])[0].astype(np.float64)
 
     @property
     def times(self) -> int | None:

@@ -227,7 +227,7 @@ def step(
     index = {ident: k for k, ident in enumerate(state.ids)}
     forced_ids = list(dict.fromkeys(picks + state.pending_seeds))
     pick_members = [state.members[index[i]] for i in picks]
-    step_size, rounds = _guidance(strategy, state, picks, pick_members)
+    step_size, rounds = _guidance(strategy, state, picks, pick_members, index)
     size = INITIAL_STEP if step_size is None else step_size
     posterior = Posterior(run.behaviours, rounds, size) if strategy.history else None
     # Earlier picks survive too when the picks are remembered (not forced on show:
@@ -288,8 +288,9 @@ def _earlier_picks(state: State, rounds: list[Round], exclude: set[str]) -> list
     return out[:EARLIER_PICKS]
 
 
-def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: list[Member]):
-    """(step size for this step, the rounds remembered after it).
+def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: list[Member], index: dict):
+    """(step size for this step, the rounds remembered after it); ``index``:
+    the state's ids to their positions.
 
     The step size shrinks when the person picks again what they picked last time
     (nothing shown was better: the steps were too big) and grows when they pick
@@ -306,7 +307,6 @@ def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: 
     keep = max(strategy.history, 1 if strategy.adaptive_step else 0)
     if not keep:
         return (size if strategy.fine_mutation else None), []
-    index = {ident: k for k, ident in enumerate(state.ids)}
     others = tuple(state.members[index[i]] for i in state.shown_ids if i not in picks)
     rounds = (state.rounds + [Round(tuple(pick_members), others)])[-keep:]
     return (size if strategy.fine_mutation else None), rounds

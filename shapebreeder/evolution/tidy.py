@@ -77,8 +77,18 @@ class Tidy:
     def _make_constant(self, value: float) -> int:
         return self.forest.node((CONSTANT, round_constant(float(value), self.digits)))
 
+    def _split(self, key: tuple, order: tuple[int, int]) -> tuple[float, int] | None:
+        """(c, g) of a binary node ``key`` with a constant child c (the child at
+        ``order[0]`` looked at first) and the other child g; None without one."""
+        for k in order:
+            value = self._constant(key[1 + k])
+            if value is not None:
+                return value, key[2 - k]
+        return None
+
     def _rewrite(self, name: str, children: list[int]) -> int:
         forest = self.forest
+        key = (name, *children)
         values = [self._constant(c) for c in children]
         if all(v is not None for v in values):
             with np.errstate(all="ignore"):
@@ -89,37 +99,26 @@ class Tidy:
             inner = forest.nodes[children[0]]
             if inner[0] == "neg":
                 return inner[1]
-        if name == "mul":
-            scale, other = (values[0], children[1]) if values[0] is not None else (values[1], children[0])
-            if scale is not None:
-                if scale == 1.0:
-                    return other
-                inner = forest.nodes[other]
-                if inner[0] == "mul":
-                    inner_values = [self._constant(c) for c in inner[1:]]
-                    for k in (0, 1):
-                        if inner_values[k] is not None:
-                            return self._rewrite("mul", [self._make_constant(scale * inner_values[k]), inner[2 - k]])
-                if inner[0] == "neg":
-                    return self._rewrite("mul", [self._make_constant(-scale), inner[1]])
-                if inner[0] == "add":
-                    inner_values = [self._constant(c) for c in inner[1:]]
-                    for k in (1, 0):
-                        if inner_values[k] is not None:
-                            # c (g + d) = c g + c d: scales and offsets stay outermost.
-                            scaled = self._rewrite("mul", [self._make_constant(scale), inner[2 - k]])
-                            return self._rewrite("add", [scaled, self._make_constant(scale * inner_values[k])])
-                return forest.node(("mul", self._make_constant(scale), other))
-        if name == "add":
-            offset, other = (values[1], children[0]) if values[1] is not None else (values[0], children[1])
-            if offset is not None:
-                if offset == 0.0:
-                    return other
-                inner = forest.nodes[other]
-                if inner[0] == "add":
-                    inner_values = [self._constant(c) for c in inner[1:]]
-                    for k in (1, 0):
-                        if inner_values[k] is not None:
-                            return self._rewrite("add", [inner[2 - k], self._make_constant(offset + inner_values[k])])
-                return forest.node(("add", other, self._make_constant(offset)))
-        return forest.node((name, *children))
+        if name == "mul" and (found := self._split(key, (0, 1))) is not None:
+            scale, other = found
+            if scale == 1.0:
+                return other
+            inner = forest.nodes[other]
+            if inner[0] == "mul" and (nested := self._split(inner, (0, 1))) is not None:
+                return self._rewrite("mul", [self._make_constant(scale * nested[0]), nested[1]])
+            if inner[0] == "neg":
+                return self._rewrite("mul", [self._make_constant(-scale), inner[1]])
+            if inner[0] == "add" and (nested := self._split(inner, (1, 0))) is not None:
+                # c (g + d) = c g + c d: scales and offsets stay outermost.
+                scaled = self._rewrite("mul", [self._make_constant(scale), nested[1]])
+                return self._rewrite("add", [scaled, self._make_constant(scale * nested[0])])
+            return forest.node(("mul", self._make_constant(scale), other))
+        if name == "add" and (found := self._split(key, (1, 0))) is not None:
+            offset, other = found
+            if offset == 0.0:
+                return other
+            inner = forest.nodes[other]
+            if inner[0] == "add" and (nested := self._split(inner, (1, 0))) is not None:
+                return self._rewrite("add", [nested[1], self._make_constant(offset + nested[0])])
+            return forest.node(("add", other, self._make_constant(offset)))
+        return forest.node(key)

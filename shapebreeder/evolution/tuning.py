@@ -88,11 +88,6 @@ def _features(behaviours: Behaviours, member: Member) -> np.ndarray:
     return behaviours.batch([member])[0][0].astype(np.float64)
 
 
-def _distance(behaviours: Behaviours, member: Member, reference: np.ndarray) -> float:
-    difference = _features(behaviours, member) - reference
-    return float(difference @ difference)
-
-
 def unwrap(forest, root: int) -> int:
     """g of a root ``a * g + b``, ``a * g`` or ``g + b`` (constants a, b); else the root."""
     nodes = forest.nodes
