@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..expr.tree import MAX_NODES, Genome, MODES
-from .behaviour import Behaviours, Member
+from .behaviour import BATCH, Behaviours, Member
 from .deap_trees import GenomeTrees, TreeConverter
 from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
 from .fitness import nearest_pick
@@ -152,8 +152,8 @@ class _Run:
             return nearest_pick(self.strategy.distance, self.behaviours, members, picks)
         scores = self._scores
         todo = [m for m in dict.fromkeys(members) if m not in scores]
-        for begin in range(0, len(todo), 64):
-            chunk = todo[begin : begin + 64]
+        for begin in range(0, len(todo), BATCH):
+            chunk = todo[begin : begin + BATCH]
             features, finite = self.behaviours.batch(chunk)
             reach = np.where(finite, np.abs(features).max(axis=1, initial=0.0), -1.0)
             for member, score, r in zip(chunk, posterior.scores(features), reach):
