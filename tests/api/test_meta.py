@@ -94,5 +94,5 @@ def test_openapi_document_covers_every_endpoint(client):
 def test_front_end_splices_the_servers_injection_line():
     from pathlib import Path
 
-    source = (Path(__file__).resolve().parents[2] / "web" / "src" / "shaders.ts").read_text()
+    source = (Path(__file__).resolve().parents[2] / "web" / "src" / "rendering" / "shaders.ts").read_text()
     assert glsl.THREE_INJECTION in source

@@ -18,8 +18,8 @@ DANGEROUS = re.compile(r"(?<![\w$])(?:eval|exec|compile|from_string)\s*\(|\bnew\
 ALLOWED = [
     ("shapebreeder/**.py", r"\bre\.compile\(", "compiles a regular expression, not code"),
     ("web/src/**.ts", r"(?:/|\b[A-Za-z_]\w*)\.exec\(", "RegExp.prototype.exec: the browser has no other exec"),
-    ("web/src/grid.ts", r"\brenderer\.compile\(", "three.js compiles GPU programs from GLSL the server generated from a validated tree"),
-    ("web/src/grid.ts", r"compile\(\) does not reach", "a comment"),
+    ("web/src/rendering/grid.ts", r"\brenderer\.compile\(", "three.js compiles GPU programs from GLSL the server generated from a validated tree"),
+    ("web/src/rendering/grid.ts", r"compile\(\) does not reach", "a comment"),
 ]
 
 

@@ -2,18 +2,20 @@
 // panel, dialogs, mouse and keys wired to it. Renders on demand: a frame is drawn
 // only when the clock runs or something changed.
 import './style.css';
-import { ApiClient } from './api';
-import type { Evolution } from './api';
-import { Breeding } from './breeding';
-import type { BreedingState, PickMemory } from './breeding';
-import { KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR } from './cameras';
-import { AnimationClock, SPEED_MAX, SPEED_MIN } from './clock';
-import { Grid } from './grid';
-import type { GridInfo } from './grid';
-import type { Rect } from './layout';
-import { evolutionHash, parseEvolutionHash } from './route';
-import { StepTimer } from './timing';
-import type { StepTiming } from './timing';
+import { ApiClient } from './data/api';
+import type { Evolution } from './data/api';
+import { Breeding } from './data/breeding';
+import type { BreedingState, PickMemory } from './data/breeding';
+import { KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR } from './rendering/cameras';
+import { AnimationClock, SPEED_MAX, SPEED_MIN } from './rendering/clock';
+import { Grid } from './rendering/grid';
+import type { GridInfo } from './rendering/grid';
+import { CELL_COUNT } from './rendering/layout';
+import type { Rect } from './rendering/layout';
+import { evolutionHash, parseEvolutionHash } from './data/route';
+import { StepTimer } from './data/timing';
+import type { StepTiming } from './data/timing';
+import { CellOverlays } from './ui/cellOverlays';
 import { Collection, DIALOG_KEYS } from './ui/collection';
 import { HelpDialog } from './ui/help';
 import { Panel } from './ui/panel';
@@ -65,9 +67,10 @@ declare global {
 
 const api = new ApiClient();
 const status = new StatusBanner(byId('status'), () => breeding.dismissNotice());
+const overlays = new CellOverlays(byId('cells'), CELL_COUNT);
 let grid: Grid;
 try {
-  grid = new Grid(byId('view') as HTMLCanvasElement, byId('cells'));
+  grid = new Grid(byId('view') as HTMLCanvasElement, overlays);
 } catch (error) {
   status.error(`This browser could not start WebGL: ${error instanceof Error ? error.message : String(error)}`);
   throw error;
@@ -163,7 +166,7 @@ bindCanvasPointer(grid.canvas, {
   cellAt: (x, y) => grid.cellAt(x, y),
   click: (cell) => breeding.togglePick(cell),
   doubleClick: (cell) => setSolo(grid.soloCell === cell ? null : cell),
-  hover: (cell) => grid.overlays.setHover(cell),
+  hover: (cell) => overlays.setHover(cell),
 });
 window.addEventListener('keydown', onKey);
 window.addEventListener('hashchange', () => {
@@ -183,7 +186,7 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
     dirty = true;
   }
   if (state.shown !== previous.shown || state.picks !== previous.picks) {
-    state.shown.forEach((individual, i) => grid.overlays.setPicked(i, state.picks.includes(String(individual.id))));
+    state.shown.forEach((individual, i) => overlays.setPicked(i, state.picks.includes(String(individual.id))));
   }
   if (state.evolution !== previous.evolution && state.evolution !== null) {
     const limit = Number(state.evolution.params['max_displacement']);

@@ -12,7 +12,7 @@ import {
   Scene,
   WebGLRenderer,
 } from 'three';
-import { geometryFromJson } from '../models';
+import { geometryFromJson } from '../rendering/models';
 
 declare global {
   interface Window {

@@ -2,7 +2,7 @@
 // button, a compile error or a note. Text goes in through textContent only:
 // equations are never HTML. The overlays let drags and clicks through to the canvas
 // except on the caption and its button.
-import type { Rect } from '../layout';
+import type { Rect } from '../rendering/layout';
 
 interface CellElements {
   root: HTMLElement;

@@ -2,7 +2,7 @@
 // 3.00 or a Godot 4 .gdshader (from the server), to copy or download; and its mesh
 // baked at the current time onto the model on show, as GLB or OBJ. A shape not yet
 // saved has no server export: the dialog says so and offers Save.
-import type { ShaderCode, ShaderTarget } from '../api';
+import type { ShaderCode, ShaderTarget } from '../data/api';
 import { button, download, el, modal } from './dom';
 
 const TARGETS: Array<{ target: ShaderTarget; label: string }> = [

@@ -5,8 +5,8 @@
 // shader or a baked mesh, and delete it (only where this browser saved it).
 import { PerspectiveCamera } from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import type { GalleryQuery, Perturbation, PerturbationPage } from '../api';
-import { FIELD_OF_VIEW, FRAMED_RADIUS, framingDistance } from '../cameras';
+import type { GalleryQuery, Perturbation, PerturbationPage } from '../data/api';
+import { FIELD_OF_VIEW, FRAMED_RADIUS, framingDistance } from '../rendering/cameras';
 import { button, el, modal } from './dom';
 
 export const SEARCH_DEBOUNCE_MS = 300;

@@ -3,16 +3,16 @@
 // on the page, and sharing the model on show. The model stage (modelStage.ts) keeps
 // what is on show; this is the part a person touches.
 import type { BufferGeometry } from 'three';
-import { ApiError } from '../api';
-import type { ApiClient, Genome, ModelSummary } from '../api';
-import type { Breeding } from '../breeding';
-import { MODEL_ACCEPT, ModelFileError, formatOf, loadModelFile } from '../loaders';
-import type { LoadedModel } from '../loaders';
-import { modelJson, whyNotShareable } from '../modelJson';
-import { ModelStage } from '../modelStage';
-import type { ShownModel } from '../modelStage';
-import type { Ownership } from '../ownership';
-import { PROCEDURAL_MODELS, proceduralGeometry } from '../procedural';
+import { ApiError } from '../data/api';
+import type { ApiClient, Genome, ModelSummary } from '../data/api';
+import type { Breeding } from '../data/breeding';
+import { MODEL_ACCEPT, ModelFileError, formatOf, loadModelFile } from '../rendering/loaders';
+import type { LoadedModel } from '../rendering/loaders';
+import { modelJson, whyNotShareable } from '../data/modelJson';
+import { ModelStage } from '../rendering/modelStage';
+import type { ShownModel } from '../rendering/modelStage';
+import type { Ownership } from '../data/ownership';
+import { PROCEDURAL_MODELS, proceduralGeometry } from '../rendering/procedural';
 import { button, el, fileInput } from './dom';
 import { ModelPicker } from './modelPicker';
 import type { StatusBanner } from './status';

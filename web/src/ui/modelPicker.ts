@@ -1,9 +1,9 @@
 // "Models": pick the model the nine are shown on: the server's samples and shared
 // models, the ones built in the page (teapot, torus knot, sphere), or a file; and
 // share the model on show to the public list.
-import type { ModelSummary } from '../api';
-import { PROCEDURAL_MODELS } from '../procedural';
-import type { ModelSource } from '../modelStage';
+import type { ModelSummary } from '../data/api';
+import { PROCEDURAL_MODELS } from '../rendering/procedural';
+import type { ModelSource } from '../rendering/modelStage';
 import { button, el, modal } from './dom';
 
 /** The keys inside Models, for the help overlay. */

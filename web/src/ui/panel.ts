@@ -1,8 +1,8 @@
 // The control panel (index.html's #panel): shows the breeding state and the
 // animation settings, and turns clicks into the page's actions. It holds no state
 // of its own beyond what it last drew.
-import { whyNotBreed } from '../breeding';
-import type { BreedingState } from '../breeding';
+import { whyNotBreed } from '../data/breeding';
+import type { BreedingState } from '../data/breeding';
 
 export interface PanelActions {
   next(): void;

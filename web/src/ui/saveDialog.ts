@@ -1,7 +1,7 @@
 // "Save": the picked shape to the public gallery, with a name and an optional note.
 // Shows the thumbnail that will be sent and what the shape is; the server's message
 // is shown here when it refuses.
-import type { Individual } from '../api';
+import type { Individual } from '../data/api';
 import { button, el, modal } from './dom';
 
 export interface SaveRequest {

@@ -7,7 +7,7 @@
 //   new Breeding(api, { prepare: (evolution) => stage.prepare(evolution) });
 //   stage.showLocal(geometry, { kind: 'file', name: 'bunny.glb' });
 import type { BufferGeometry } from 'three';
-import type { Evolution } from './api';
+import type { Evolution } from '../data/api';
 import { countsOf } from './loaders';
 import { geometryFromJson } from './models';
 

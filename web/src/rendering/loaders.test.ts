@@ -1,7 +1,7 @@
 import { Bone, BoxGeometry, BufferAttribute, BufferGeometry, Group, Mesh, Skeleton, SkinnedMesh, SphereGeometry, Uint16BufferAttribute, Vector3 } from 'three';
 import { describe, expect, it } from 'vitest';
 import { ModelFileError, WELD_TOLERANCE, formatOf, parseModel, preparedGeometry } from './loaders';
-import { modelJson, whyNotShareable } from './modelJson';
+import { modelJson, whyNotShareable } from '../data/modelJson';
 import { MODEL_EXTENT, geometryFromJson } from './models';
 import { PROCEDURAL_MODELS, proceduralGeometry } from './procedural';
 

@@ -11,12 +11,11 @@ import {
   WebGLRenderer,
 } from 'three';
 import type { BufferGeometry, Material, Object3D, WebGLProgram } from 'three';
-import type { Individual } from './api';
+import type { Individual } from '../data/api';
 import { CameraRig } from './cameras';
 import { CELL_COUNT, cellAt, layoutCells, soloCells, toGlRect } from './layout';
 import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
-import { CellOverlays } from './ui/cellOverlays';
 import { VisibilityCheck } from './visibility';
 
 export const BACKGROUND = new Color(0x3b3f45);
@@ -37,6 +36,17 @@ export function placeKeyLight(light: DirectionalLight, camera: Object3D): void {
   light.position.copy(camera.localToWorld(KEY_LIGHT_OFFSET.clone().multiplyScalar(20)));
 }
 
+/**
+ * What the grid tells the page about each cell (ui/cellOverlays is the one in use):
+ * an interface here, so rendering never imports from ui.
+ */
+export interface CellReport {
+  place(rects: Rect[]): void;
+  showCaption(index: number, text: string | null): void;
+  showError(index: number, message: string | null): void;
+  showNote(index: number, message: string | null): void;
+}
+
 export interface GridInfo {
   programs: number;
   geometries: number;
@@ -47,7 +57,7 @@ export class Grid {
   readonly renderer: WebGLRenderer;
   readonly uniforms = createDisplacementUniforms();
   readonly rig: CameraRig;
-  readonly overlays: CellOverlays;
+  readonly overlays: CellReport;
   private readonly scene = new Scene();
   private readonly keyLight: DirectionalLight;
   private readonly meshes: Mesh[] = [];
@@ -62,7 +72,7 @@ export class Grid {
   private height = 0;
   private layoutChanged = true;
 
-  constructor(canvas: HTMLCanvasElement, overlayRoot: HTMLElement) {
+  constructor(canvas: HTMLCanvasElement, overlays: CellReport) {
     this.canvas = canvas;
     this.renderer = new WebGLRenderer({ canvas, antialias: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
@@ -73,7 +83,7 @@ export class Grid {
       else console.error(`shapebreeder: a shader failed outside compileCells: ${log}`);
     };
     this.rig = new CameraRig(canvas, CELL_COUNT);
-    this.overlays = new CellOverlays(overlayRoot, CELL_COUNT);
+    this.overlays = overlays;
     this.visibility = new VisibilityCheck(this.renderer.getContext() as WebGL2RenderingContext, CELL_COUNT);
     this.keyLight = addCellLights(this.scene);
     this.resizeIfNeeded();
