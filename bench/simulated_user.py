@@ -1,34 +1,30 @@
-"""Benchmark: how many clicks a simulated person needs to reach the shape they want.
+"""Benchmark: how many clicks simulated people need to reach the shape they want.
 
 Run alone: ``.venv/bin/python bench/simulated_user.py`` (the paper's GA against
-the default; ``--ablation`` for one ingredient at a time; ``--configs a,b`` for
-some configurations only; ``--quick`` for a smoke run of a few targets).
+the default on the tuning split, the human, every person); ``--split held-out
+--models all`` for the figures in docs/evolution.md; ``--ablation`` for one
+ingredient at a time; ``--configs a,b``, ``--models a,b``, ``--people a,b`` for
+some only; ``--quick`` for a smoke run.
 
-The simulated user has a target genome the GA never sees.  Each generation they
-pick the one of the nine shown whose displacement on the default human (every
-vertex, at several times) is closest to the target's; one pick in ten is a random
-cell instead (people are inconsistent).  Each pick is one step of one generation,
+A simulated person (bench/people.py: four of them, differing in the moments of
+the loop they judge, the distance they perceive, how often they slip, whether
+they pick two cells) has a target genome the GA never sees.  Each generation
+they pick among the nine shown; each pick is one step of one generation,
 through the same calls the API makes (``start``, ``step`` with the evolution's
 model mesh, and the State's JSON round trip between requests).
 
-Distance = RMS difference of the two clamped displacement fields (expr.numeric's
-``displacement`` with the run's max_displacement) / the target's own RMS
-displacement: 1.0 is no better than showing the undeformed model, 0 the target.
+Models (bench/surfaces.py): the human, the bunny and Suzanne (tuning), and the
+teapot, torus knot, sphere, a low-poly rook and a rigged creature (never tuned
+on); what the person sees is sampled by surface area.  Targets and seeds come in
+two splits, tuning and held-out (bench/targets.py).
 
-Targets: random genomes of depth 2-4 in each mode (uniform, axes, normal), drawn
-by this file's own generator (not the engine's), rejecting the dead (as below)
-and the mostly clamped (more than half of the displacement components at
-±max_displacement) -- nobody aims for those -- plus the paper's Figure 7
-equations in mode uniform; each run with several seeds.
-
-Reported per configuration: the median distance of the closest of the nine shown
-after 10, 20 and 30 picks; the share of runs that showed a cell within 0.3 of the
-target within 30 picks; the share of shown cells that are dead or duplicates by
-the showcase's definitions (dead: not finite, largest |displacement| < 0.05, or
-a static rigid shift, every displacement vector within 0.05 of their mean;
-duplicate: max-abs difference from another cell of the same nine < 0.05),
-measured here on the human's vertices, independently of the engine; and the
-mean time of one step.
+Every run is measured by one yardstick whatever the person perceives: the
+area-weighted RMS difference of the clamped displacements over the whole time
+loop divided by the target's own (1.0: no better than the undeformed model).
+Reported: the median of the closest shown cell after 10, 20 and 30 picks; the
+share of runs with a cell within 0.3 by pick 10 and by pick 30; the share of
+shown cells that are dead or duplicates by the issue's rules (people.Viewer,
+on its own points and times, independently of the engine); CPU per step.
 """
 
 from __future__ import annotations
@@ -50,28 +46,19 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from shapebreeder import meshes  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench's own modules, however this file is loaded
+import people  # noqa: E402  (bench/, beside this file)
+import surfaces  # noqa: E402
+import targets  # noqa: E402
 from shapebreeder.evolution import Params, State, start, step  # noqa: E402
 from shapebreeder.evolution.strategies import STRATEGIES, Strategy  # noqa: E402
-from shapebreeder.expr import numeric  # noqa: E402
-from shapebreeder.expr.parse import parse  # noqa: E402
-from shapebreeder.expr.primitives import CONSTANT_RANGE, PRIMITIVES, VARIABLES  # noqa: E402
-from shapebreeder.expr.tree import Genome, MODES, depth, genome_text, validate_genome  # noqa: E402
+from shapebreeder.expr.tree import genome_text, validate_genome  # noqa: E402
 
-HUMAN = Path(__file__).resolve().parent.parent / "shapebreeder" / "models" / "human.json"
 PICKS = 30
 CHECKPOINTS = (10, 20, 30)
-RANDOM_PICK = 0.1
 CLOSE = 0.3
-# The front end loops time over [-10, 10]: eight times spread over that loop.
-USER_TIMES = tuple(-8.75 + 2.5 * k for k in range(8))
-DEAD_REACH = 0.05  # the showcase's definitions, restated: this file measures on its own
-SAME_BEHAVIOUR = 0.05
-MOSTLY_CLAMPED = 0.5
-TARGETS_PER_MODE = 12
-SEEDS = 3
-TARGET_SEED = 20240601
-FIGURE_7 = ("sin(x)", "sin(x) * sin(y)", "ceil(y)", "sin(cos(z - y))", "sin(y)", "sin(y * time)", "x / (x + z)", "x / z")
+TARGETS_PER_MODE = 4
+FIGURE_7_COUNT = 4
 
 P = STRATEGIES["paper"]
 PAPER_RUN = {"fitness": "paper", "population": 100}  # the paper's configuration
@@ -102,107 +89,14 @@ CONFIGS["guided"] = ({}, None)  # the defaults: fitness guided, population 300
 ABLATION = ("paper", *(name for name, _ in _STEPS), "+population 300")
 DEFAULT_CONFIGS = ("paper", "guided")
 
-
-def human() -> meshes.Mesh:
-    """The default model as the API hands it to the engine."""
-    return meshes.fitness_mesh(HUMAN.read_text())
+_MODELS: dict[str, tuple] = {}  # name -> (engine mesh, Viewer), per process
 
 
-class Viewer:
-    """What the person sees: clamped displacements on the human at USER_TIMES."""
-
-    def __init__(self, mesh: meshes.Mesh, max_displacement: float):
-        self.points = np.asarray(mesh.vertices, dtype=np.float32)
-        self.normals = np.asarray(mesh.normals, dtype=np.float32)
-        self.t = np.asarray(USER_TIMES, dtype=np.float32).reshape(-1, 1)
-        self.max_displacement = max_displacement
-
-    def field(self, genome: Genome) -> tuple[np.ndarray, bool]:
-        """(displacement, shape (times, vertices, 3); whether finite everywhere)."""
-        variables = {"x": self.points[:, 0], "y": self.points[:, 1], "z": self.points[:, 2], "t": self.t}
-        evaluator = numeric.Evaluator(variables, np.float32)
-        finite = all(bool(np.isfinite(evaluator.evaluate(tree)).all()) for tree in genome.trees)
-        value = numeric.displacement(
-            genome, self.points, self.t, self.normals, max_displacement=self.max_displacement,
-            dtype=np.float32, evaluator=evaluator,
-        )  # fmt: skip
-        return value, finite
-
-
-def rms(field: np.ndarray) -> float:
-    """Root mean square length of the displacement vectors."""
-    flat = field.reshape(-1)
-    return float(np.sqrt(np.dot(flat, flat) / (flat.size // 3)))
-
-
-def dead(field: np.ndarray, finite: bool) -> bool:
-    """Not finite somewhere, or moving nothing visibly: largest |displacement|
-    below DEAD_REACH, or a static rigid shift (every displacement vector within
-    DEAD_REACH of their mean: the model moves, its shape does not change)."""
-    if not finite or float(np.abs(field).max()) < DEAD_REACH:
-        return True
-    return float(np.abs(field - field.mean(axis=(0, 1))).max()) < DEAD_REACH
-
-
-def looks_alike(a: np.ndarray, b: np.ndarray) -> bool:
-    """The showcase's look-alike rule: max-abs difference below SAME_BEHAVIOUR."""
-    difference = (a - b).reshape(-1)
-    # max|d| >= the root mean square of d: a cheap dot product settles most pairs.
-    if np.dot(difference, difference) >= SAME_BEHAVIOUR**2 * difference.size:
-        return False
-    return float(np.abs(difference).max()) < SAME_BEHAVIOUR
-
-
-# --- targets ---------------------------------------------------------------------
-
-
-def random_tree(rng: random.Random, height: int, full: bool) -> list | str | float:
-    """A tree of depth at most ``height`` (exactly, when ``full``), uniform over the
-    primitive table; leaves uniform over x, y, z, t and a constant in [-1, 1)."""
-    leaves = len(VARIABLES) + 1
-    if height == 0 or (not full and rng.random() < leaves / (leaves + len(PRIMITIVES))):
-        k = rng.randrange(leaves)
-        return VARIABLES[k] if k < len(VARIABLES) else rng.uniform(*CONSTANT_RANGE)
-    primitive = PRIMITIVES[rng.choice(sorted(PRIMITIVES))]
-    return [primitive.name, *(random_tree(rng, height - 1, full) for _ in range(primitive.arity))]
-
-
-def acceptable(viewer: Viewer, genome: Genome) -> bool:
-    field, finite = viewer.field(genome)
-    if dead(field, finite):
-        return False
-    clamped = np.abs(field) >= viewer.max_displacement * (1 - 1e-6)
-    return float(clamped.mean()) <= MOSTLY_CLAMPED
-
-
-def targets(viewer: Viewer, per_mode: int, figure_7: int) -> list[dict]:
-    """Random targets of depth 2-4 per mode (dead and mostly clamped rejected),
-    then the first ``figure_7`` of the paper's Figure 7 equations."""
-    out = []
-    for mode, width in MODES.items():
-        rng = random.Random(f"{TARGET_SEED} {mode}")  # per mode: fewer targets are a prefix of more
-        found = 0
-        while found < per_mode:
-            height = rng.choice((2, 3, 4))
-            trees = [random_tree(rng, height, rng.random() < 0.5) for _ in range(width)]
-            if max(depth(tree) for tree in trees) < 2:
-                continue
-            genome = validate_genome({"mode": mode, "trees": trees})
-            if acceptable(viewer, genome):
-                out.append({"name": f"{mode} {found + 1}", "genome": genome.to_json()})
-                found += 1
-    for text in FIGURE_7[:figure_7]:
-        out.append({"name": f"fig7 {text}", "genome": {"mode": "uniform", "trees": [parse(text)]}})
-    return out
-
-
-KINDS = (*MODES, "fig7")
-
-
-def kind(name: str, mode: str) -> str:
-    """The kind of a target (by its name and mode): the mode, or fig7 for the
-    paper's Figure 7 equations."""
-    return "fig7" if name.startswith("fig7") else mode
+def model(name: str) -> tuple:
+    """(the mesh the API hands the engine, the person's Viewer) of a model."""
+    if name not in _MODELS:
+        _MODELS[name] = (surfaces.engine_mesh(name), people.Viewer(surfaces.surface(name), Params().max_displacement))
+    return _MODELS[name]
 
 
 # --- one run -------------------------------------------------------------------------
@@ -211,157 +105,188 @@ def kind(name: str, mode: str) -> str:
 @dataclass
 class Job:
     config: str
+    model: str
+    person: str
+    split: str
     target: dict
     seed: int
     picks: int
 
 
-_MESH: meshes.Mesh | None = None
-
-
-def _mesh() -> meshes.Mesh:
-    global _MESH
-    if _MESH is None:
-        _MESH = human()
-    return _MESH
-
-
 def run(job: Job) -> dict:
-    """One simulated person chasing one target: the closest shown after each pick."""
-    mesh = _mesh()
+    """One simulated person chasing one target: the closest shown (by the
+    yardstick) after each pick, and the cells that break the issue's rules."""
+    mesh, viewer = model(job.model)
+    person = people.PEOPLE[job.person]
     settings, strategy = CONFIGS[job.config]
     target = validate_genome(job.target["genome"])
     params = Params.from_json({**settings, "mode": target.mode, "seed": job.seed})
-    viewer = Viewer(mesh, params.max_displacement)
-    goal, _ = viewer.field(target)
-    scale = rms(goal)
+    goal = viewer.see(target)
     user = random.Random(job.seed * 7919 + 1)
     closest, dead_cells, duplicates, cells, seconds = [], 0, 0, 0, 0.0
     offenders: list[str] = []  # the dead and duplicate cells' equations, for whoever chases them
-    seen: dict[str, tuple[np.ndarray, bool]] = {}  # the last nine's fields, by genome
+    seen: dict[str, people.Seen] = {}  # the last nine, by genome
 
     began = time.process_time()
     state = start(params, model=mesh, strategy=strategy)
     seconds += time.process_time() - began
     for k in range(job.picks + 1):
-        now: dict[str, tuple[np.ndarray, bool]] = {}
-        fields, distances = [], []
+        now: dict[str, people.Seen] = {}
+        shown: list[people.Seen] = []
+        yardstick, perceived = [], []
         for individual in state.shown:
             key = json.dumps(individual.genome.to_json())
-            field, finite = now[key] = seen.get(key) or now.get(key) or viewer.field(individual.genome)
+            cell = now[key] = seen.get(key) or now.get(key) or viewer.see(individual.genome)
             cells += 1
-            if dead(field, finite):
+            if viewer.dead(cell):
                 dead_cells += 1
                 offenders.append(f"dead at pick {k}: {genome_text(individual.genome)}")
-            elif any(looks_alike(field, other) for other in fields):
+            elif any(viewer.duplicate(cell, other) for other in shown):
                 duplicates += 1
                 offenders.append(f"duplicate at pick {k}: {genome_text(individual.genome)}")
-            fields.append(field)
-            distances.append(rms(field - goal) / scale)
+            shown.append(cell)
+            yardstick.append(viewer.yardstick(cell, goal))
+            perceived.append(viewer.perceived(person, cell, goal))
         seen = now
-        closest.append(min(distances))
+        closest.append(min(yardstick))
         if k == job.picks:
             break
-        if user.random() < RANDOM_PICK:
-            choice = user.randrange(len(distances))
-        else:
-            choice = int(np.argmin(distances))
+        choice = person.choose(perceived, user)
         # Between requests the state lives only as JSON, as in the API.
         state = State.from_json(json.loads(json.dumps(state.to_json())))
         began = time.process_time()
-        state = step(state, [state.shown_ids[choice]], 1, model=mesh, strategy=strategy)
+        state = step(state, [state.shown_ids[c] for c in choice], 1, model=mesh, strategy=strategy)
         seconds += time.process_time() - began
-    best = validate_genome(state.shown[int(np.argmin(distances))].genome.to_json())
+    best = validate_genome(state.shown[int(np.argmin(yardstick))].genome.to_json())
     return {
-        "config": job.config, "target": job.target["name"], "mode": target.mode, "seed": job.seed,
+        "config": job.config, "model": job.model, "person": job.person, "split": job.split,
+        "target": job.target["name"], "kind": job.target["kind"], "mode": target.mode, "seed": job.seed,
         "closest": closest, "dead": dead_cells, "duplicates": duplicates, "cells": cells,
         "seconds": seconds, "steps": job.picks + 1, "best": genome_text(best), "offenders": offenders,
     }  # fmt: skip
 
 
-# --- the table --------------------------------------------------------------------
+# --- the tables (markdown) ----------------------------------------------------------
 
 
-def _by_config(results: list[dict], configs: list[str]):
-    """(name, its runs) for each configuration that has runs, in ``configs`` order."""
-    for name in configs:
-        mine = [r for r in results if r["config"] == name]
+def _groups(results: list[dict], keys: tuple[str, ...], orders: dict[str, list]):
+    """(values of ``keys``, their runs) for each combination that has runs, in ``orders``."""
+    combos: list[tuple] = [()]
+    for key in keys:
+        combos = [c + (v,) for c in combos for v in orders[key]]
+    for combo in combos:
+        mine = [r for r in results if all(r[k] == v for k, v in zip(keys, combo))]
         if mine:
-            yield name, mine
+            yield combo, mine
 
 
-def summarise(results: list[dict], configs: list[str], picks: int) -> str:
+def _within(mine: list[dict], pick: int) -> float:
+    return float(np.mean([min(r["closest"][: pick + 1]) <= CLOSE for r in mine]))
+
+
+def _median(mine: list[dict], pick: int) -> float:
+    return float(np.median([r["closest"][min(pick, len(r["closest"]) - 1)] for r in mine]))
+
+
+def table(results: list[dict], keys: tuple[str, ...], orders: dict[str, list], picks: int) -> str:
+    """One row per combination of ``keys``: medians, reach, dead and duplicate cells, CPU."""
     checkpoints = [c for c in CHECKPOINTS if c <= picks] or [picks]
-    head = f"{'configuration':24}" + "".join(f"{'@' + str(c):>7}" for c in checkpoints)
-    head += f"{'<0.3':>7}{'dead':>7}{'dupl':>7}{'ms/step':>9}"
-    lines = [head, "-" * len(head)]
-    for name, mine in _by_config(results, configs):
-        row = f"{name:24}"
-        for c in checkpoints:
-            row += f"{np.median([r['closest'][c] for r in mine]):7.3f}"
-        reached = np.mean([min(r["closest"][: picks + 1]) <= CLOSE for r in mine])
+    head = [*keys, "runs", *(f"median @{c}" for c in checkpoints), "<0.3 by 10", f"<0.3 by {picks}",
+            "dead", "duplicate", "ms/step"]  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for combo, mine in _groups(results, keys, orders):
         cells = sum(r["cells"] for r in mine)
-        row += f"{reached:7.0%}{sum(r['dead'] for r in mine) / cells:7.1%}"
-        row += f"{sum(r['duplicates'] for r in mine) / cells:7.1%}"
-        row += f"{1e3 * sum(r['seconds'] for r in mine) / sum(r['steps'] for r in mine):9.1f}"
-        lines.append(row)
+        row = [*map(str, combo), str(len(mine)), *(f"{_median(mine, c):.3f}" for c in checkpoints),
+               f"{_within(mine, 10):.0%}", f"{_within(mine, picks):.0%}",
+               f"{sum(r['dead'] for r in mine)} of {cells}", f"{sum(r['duplicates'] for r in mine)} of {cells}",
+               f"{1e3 * sum(r['seconds'] for r in mine) / sum(r['steps'] for r in mine):.0f}"]  # fmt: skip
+        lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 
-def by_mode(results: list[dict], configs: list[str], picks: int) -> str:
-    groups = KINDS
-    head = f"{'median after ' + str(picks) + ' picks':24}" + "".join(f"{g:>9}" for g in groups)
-    lines = [head, "-" * len(head)]
-    for name, mine in _by_config(results, configs):
-        row = f"{name:24}"
-        for group in groups:
-            part = [r for r in mine if kind(r["target"], r["mode"]) == group]
-            row += f"{np.median([r['closest'][picks] for r in part]):9.3f}" if part else f"{'-':>9}"
-        lines.append(row)
+def goals(results: list[dict], orders: dict[str, list], picks: int, config: str = "guided") -> str:
+    """The issue's goals, model by model and person by person: ``config`` against the paper."""
+    head = ["model", "person", "runs", "paper @20", f"{config} @20", "ratio", "<0.3 by 10", f"<0.3 by {picks}", "met"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for (name, person), mine in _groups(results, ("model", "person"), orders):
+        ours = [r for r in mine if r["config"] == config]
+        paper = [r for r in mine if r["config"] == "paper"]
+        if not ours:
+            continue
+        ratio = _median(ours, 20) / _median(paper, 20) if paper and _median(paper, 20) > 0 else float("nan")
+        if name == "human":
+            met = _within(ours, 10) >= 0.5 and _median(ours, 20) <= 0.15 and _within(ours, picks) >= 0.8
+        else:
+            met = ratio <= 0.4 and _within(ours, picks) >= 0.6
+        row = [name, person, str(len(ours)), f"{_median(paper, 20):.3f}" if paper else "-",
+               f"{_median(ours, 20):.3f}", f"{ratio:.2f}", f"{_within(ours, 10):.0%}", f"{_within(ours, picks):.0%}",
+               "yes" if met else "no"]  # fmt: skip
+        lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
+
+
+def _names(text: str, known, what: str, parser) -> list[str]:
+    chosen = list(known) if text == "all" else [n for n in text.split(",") if n]
+    unknown = [n for n in chosen if n not in known]
+    if unknown:
+        parser.error(f"unknown {what}: {', '.join(unknown)} (known: {', '.join(known)})")
+    return chosen
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: a few targets, one seed, 10 picks")
+    parser.add_argument("--split", choices=targets.SPLITS, default="tuning",
+                        help="targets and seeds: tuning (default) or held-out (the figures; never tune on it)")
     parser.add_argument("--configs", default=",".join(DEFAULT_CONFIGS), help="comma-separated: " + ", ".join(CONFIGS))
     parser.add_argument("--ablation", action="store_true", help="the ablation's configurations: " + ", ".join(ABLATION))
+    parser.add_argument("--models", default="human", help="comma-separated or all: " + ", ".join(surfaces.MODELS))
+    parser.add_argument("--people", default="all", help="comma-separated or all: " + ", ".join(people.PEOPLE))
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--targets-per-mode", type=int, help=f"random targets per mode (default {TARGETS_PER_MODE})")
-    parser.add_argument("--seeds", type=int, help=f"runs per target (default {SEEDS})")
+    parser.add_argument("--figure-7", type=int, help=f"Figure 7 targets (default {FIGURE_7_COUNT})")
+    parser.add_argument("--seeds", type=int, default=1, help="runs per target and person (default 1)")
+    parser.add_argument("--picks", type=int, default=PICKS)
     parser.add_argument("--json", help="also write every run's result to this file")
-    parser.add_argument("--model", type=Path, help="another model's JSON (default: the human, shapebreeder/models)")
-    parser.add_argument("--kinds", help="only these kinds of target, comma-separated: " + ", ".join(KINDS))
+    parser.add_argument("--kinds", help="only these kinds of target, comma-separated: " + ", ".join(targets.KINDS))
     args = parser.parse_args()
-    if args.model is not None:
-        global HUMAN  # read by human(); worker processes fork with it
-        HUMAN = args.model
-    configs = list(ABLATION) if args.ablation else [c for c in args.configs.split(",") if c]
-    unknown = [c for c in configs if c not in CONFIGS]
-    if unknown:
-        parser.error(f"unknown configuration(s): {', '.join(unknown)}")
-    per_mode, figure_7, seeds, picks = (1, 2, 1, 10) if args.quick else (TARGETS_PER_MODE, len(FIGURE_7), SEEDS, PICKS)
+    configs = list(ABLATION) if args.ablation else _names(args.configs, CONFIGS, "configuration", parser)
+    models = _names(args.models, surfaces.MODELS, "model", parser)
+    persons = _names(args.people, people.PEOPLE, "person", parser)
+    per_mode, figure_7, picks = (1, 1, 10) if args.quick else (TARGETS_PER_MODE, FIGURE_7_COUNT, args.picks)
     per_mode = per_mode if args.targets_per_mode is None else args.targets_per_mode
-    seeds = seeds if args.seeds is None else args.seeds
-    chosen = targets(Viewer(human(), Params().max_displacement), per_mode, figure_7)
-    jobs = [Job(c, t, 1000 + 17 * k + s, picks) for c in configs for k, t in enumerate(chosen) for s in range(seeds)]
-    if args.kinds:  # after numbering, so each run keeps its seed from the whole set
-        kinds = set(args.kinds.split(","))
-        if kinds - set(KINDS):
-            parser.error(f"unknown kind(s): {', '.join(sorted(kinds - set(KINDS)))}")
-        jobs = [job for job in jobs if kind(job.target["name"], job.target["genome"]["mode"]) in kinds]
-    print(f"{len(chosen)} targets x {seeds} seed(s) x {len(configs)} configuration(s)"
-          f"{' (kinds ' + args.kinds + ')' if args.kinds else ''}: {len(jobs)} runs, {picks} picks each, "
-          f"{args.processes} processes")  # fmt: skip
+    figure_7 = figure_7 if args.figure_7 is None else args.figure_7
+    kinds = set(args.kinds.split(",")) if args.kinds else set(targets.KINDS)
+    if kinds - set(targets.KINDS):
+        parser.error(f"unknown kind(s): {', '.join(sorted(kinds - set(targets.KINDS)))}")
+    jobs = []
+    for name in models:
+        chosen = targets.targets(model(name)[1], per_mode, figure_7, args.split)
+        for k, target in enumerate(chosen):
+            if target["kind"] not in kinds:  # after numbering: each run keeps its seed from the whole set
+                continue
+            for p, person in enumerate(persons):
+                for s in range(args.seeds):
+                    seed = targets.run_seed(args.split, k, s * len(people.PEOPLE) + list(people.PEOPLE).index(person))
+                    jobs += [Job(c, name, person, args.split, target, seed, picks) for c in configs]
+    print(f"split {args.split}: {len(models)} model(s) x {len(persons)} person(s) x {len(configs)} configuration(s), "
+          f"{len(jobs)} runs, {picks} picks each, {args.processes} processes")  # fmt: skip
     began = time.perf_counter()
+    # The longest runs first, so that the pool does not end on one of them.
+    jobs.sort(key=lambda j: j.config == "paper")
     if args.processes > 1:
         with multiprocessing.get_context("fork").Pool(args.processes) as pool:
             results = list(pool.imap_unordered(run, jobs, chunksize=1))
     else:
         results = [run(job) for job in jobs]
-    print(summarise(results, configs, picks))
-    print()
-    print(by_mode(results, configs, picks))
+    orders = {"config": configs, "model": models, "person": persons, "kind": list(targets.KINDS)}
+    print(f"\nAll runs ({args.split} split):\n\n{table(results, ('config',), orders, picks)}")
+    print(f"\nBy model:\n\n{table(results, ('model', 'config'), orders, picks)}")
+    print(f"\nBy person:\n\n{table(results, ('person', 'config'), orders, picks)}")
+    print(f"\nBy kind of target:\n\n{table(results, ('kind', 'config'), orders, picks)}")
+    if "paper" in configs:
+        for config in (c for c in configs if c != "paper"):
+            print(f"\nGoals, {config} (ratio: median @20 / the paper's):\n\n{goals(results, orders, picks, config)}")
     print(f"\n{time.perf_counter() - began:.0f} s in all")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
