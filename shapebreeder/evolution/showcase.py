@@ -3,16 +3,22 @@
 The picks come first (the person's own choices stay in view), then seeds waiting
 to be shown, then the best of the rest by fitness, skipping
 
-- dead individuals: largest |displacement| over the samples below
-  ``DEAD_REACH`` = 0.05, or a static rigid shift (``Behaviours.motion``: every
-  component stays within DEAD_REACH of one value: the whole model moves and its
-  shape does not change), or not finite at some sample (the shader zeroes a
-  non-finite displacement, so those vertices snap back and the surface tears);
+- dead individuals: not finite at some sample (the shader zeroes a non-finite
+  displacement, so those vertices snap back and the surface tears), or moving
+  nothing of the shape visibly.  On the model's samples (which have times): at
+  no time does ``SURFACE_SHARE`` = 1 % of the surface stray by more than
+  ``DEAD_REACH`` = 0.05 from that time's mean displacement -- a rigid
+  translation of the whole model, static or moving with time
+  (``sin(floor(sin(t)))``), changes nothing of its shape.  On the paper's grid
+  (no times): largest |component - its mean| below DEAD_REACH;
 - look-alikes: an individual whose displacement differs from one already shown by
-  less than ``SAME_BEHAVIOUR`` = 0.05 at every sample (max-abs difference); the
-  showcase keeps a margin and shows only cells ``APART`` = 0.075 apart, and on
-  the model's samples apart at half of their times at least (and, with the same
-  margin, only cells that move by ``MOVES`` = 0.075);
+  more than ``SAME_BEHAVIOUR`` = 0.05 on less than 1 % of the surface at every
+  time (``A + 46 * (A * floor(floor(cos(z))))`` beside ``A`` on the human: a
+  few vertices); on the grid, by less than 0.05 at every sample (max-abs).
+  The showcase keeps margins: cells it shows are ``APART`` = 0.075 apart, and
+  move by ``MOVES`` = 0.075, on ``SHARE_MARGIN`` = 2 % of the samples at least
+  (its samples are 1,000 of the vertices, the person sees them all), and on the
+  model's samples apart at half of their times at least;
 - with a view to check on (``samples.VIEW_TIMES``, strategies measuring over the
   time loop): cells that move visibly at fewer than a quarter of its sixteen
   times, or are apart from a cell shown at fewer than half of them.  The four
@@ -40,6 +46,10 @@ from .behaviour import Behaviours, Member
 
 DEAD_REACH = 0.05
 SAME_BEHAVIOUR = 0.05
+# Less than this share of the surface moving (apart) is no visible difference:
+# a few vertices of a model a cell draws in 300 px.
+SURFACE_SHARE = 0.01
+SHARE_MARGIN = 2 * SURFACE_SHARE
 # What the showcase asks of two cells it shows: apart by half as much again.
 # Its samples are some of the vertices at a few times, the person sees every
 # vertex over the whole time loop; with the margin, cells distinct here stay
@@ -107,7 +117,7 @@ class Showcase:
         if self.view is None:
             return None, True
         clamped, finite = self.view.batch([member])
-        moving = int((self.view.motion_by_time(clamped)[0] >= MOVES).sum())
+        moving = int((shape_moving(self.view, clamped)[0] >= SHARE_MARGIN).sum())
         return clamped[0], bool(finite[0]) and moving >= math.ceil(VIEW_LIVE_SHARE * self.view.times)
 
     def admissible(self, member: Member, reach: float | None = None) -> np.ndarray | None:
@@ -117,7 +127,7 @@ class Showcase:
         self.examined += 1
         clamped, finite = self.behaviours.batch([member])
         features = clamped[0]
-        if not finite[0] or float(self.behaviours.motion(features)[0]) < MOVES:
+        if not finite[0] or not live(self.behaviours, clamped)[0]:
             return None
         if len(self._features) and _alike_any(self._features, features, self.behaviours):
             return None
@@ -209,8 +219,8 @@ def choose_diverse(
             break
         showcase.examined += len(batch)
         clamped, finite = behaviours.batch([members[k] for k in batch])
-        live = finite & (behaviours.motion(clamped) >= MOVES)
-        for index, features, ok in zip(batch, clamped, live):
+        moving = finite & live(behaviours, clamped)
+        for index, features, ok in zip(batch, clamped, moving):
             if not ok or len(candidates) >= pool:
                 continue
             if _alike_any(showcase.features, features, behaviours) or _alike_any(
@@ -245,17 +255,47 @@ def choose_diverse(
 CHUNK = 32  # candidates evaluated at once
 
 
+def _components(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
+    """Rows of features on samples with times as (rows, components, vertices, times)."""
+    rows = np.atleast_2d(rows)
+    times = behaviours.times
+    if behaviours.size == 3 * behaviours.samples.count and behaviours.mode == "normal":
+        return rows.reshape(len(rows), -1, times, 3).transpose(0, 3, 1, 2)  # f along normals
+    return rows.reshape(len(rows), 3 if behaviours.mode == "axes" else 1, -1, times)
+
+
+def shape_moving(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
+    """(rows, times): at each time, the share of the vertices whose displacement
+    strays by MOVES or more from that time's mean displacement (the rigid
+    translation of the whole model, which changes nothing of its shape)."""
+    parts = _components(behaviours, rows)
+    strays = np.abs(parts - parts.mean(axis=2, keepdims=True)).max(axis=1) >= MOVES
+    return strays.mean(axis=1)
+
+
+def live(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
+    """For each row: whether it changes the shape visibly somewhere.  On samples
+    with times, SHARE_MARGIN of the vertices at one time at least
+    (``shape_moving``); on the grid, by MOVES at one sample at least
+    (``Behaviours.motion``, a static shift being no change)."""
+    if behaviours.times is None:
+        return behaviours.motion(rows) >= MOVES
+    return shape_moving(behaviours, rows).max(axis=1) >= SHARE_MARGIN
+
+
 def _alike_any(shown: np.ndarray, features: np.ndarray, behaviours: Behaviours) -> bool:
-    """Whether some row of ``shown`` is a look-alike of ``features``: nowhere
-    APART from it (max-abs difference), or, on samples at a few times, apart at
-    fewer than half of them.  On the grid a root-mean-square difference of at
-    least APART rules a row out at the cost of a dot product (with a margin for
-    float32 rounding); the rest are compared exactly."""
+    """Whether some row of ``shown`` is a look-alike of ``features``.  On samples
+    with times: apart (by APART, on SHARE_MARGIN of the vertices) at fewer than
+    half of the times.  On the grid: nowhere APART (max-abs difference); there a
+    root-mean-square difference of at least APART rules a row out at the cost of
+    a dot product (with a margin for float32 rounding), the rest are compared
+    exactly."""
     if not len(shown):
         return False
     times = behaviours.times
     if times is not None:
-        apart = (behaviours.by_time(np.abs(shown - features)).max(axis=1) >= APART).sum(axis=1)
+        differs = _components(behaviours, np.abs(shown - features)).max(axis=1) >= APART
+        apart = (differs.mean(axis=1) >= SHARE_MARGIN).sum(axis=1)
         return bool((apart < math.ceil(times / 2)).any())
     squares = np.einsum("ij,ij->i", shown, shown) - 2.0 * (shown @ features) + float(features @ features)
     close = squares < APART**2 * features.size * 1.01 + 1e-3
