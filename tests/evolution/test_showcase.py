@@ -1,3 +1,4 @@
+from shapebreeder.expr.parse import parse
 from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.forest import Forest
 from shapebreeder.evolution.samples import paper_grid
@@ -32,3 +33,30 @@ def test_duplicate_members_are_one():
     behaviours, members = setup()
     doubled = [members[0]] * 3 + [members[4]]
     assert choose_nine(behaviours, doubled, [], range(4), None).chosen == [0, 3]
+
+
+def model_setup(texts, mode="uniform"):
+    from shapebreeder.evolution.samples import LOOP_TIMES, model_samples
+
+    from .conftest import sphere_model
+
+    forest = Forest()
+    members = [tuple(forest.add(parse(t)) for t in text.split(";")) for text in texts]
+    return Behaviours(forest, model_samples(sphere_model(500), LOOP_TIMES, 2000), mode, 5.0), members
+
+
+def test_a_rigid_translation_moving_with_time_is_dead():
+    texts = ["sin(floor(sin(t)))", "2 * sin(t)", "0.3 * sin(x)", "0.8", "sin(t) * x"]
+    behaviours, members = model_setup(texts)
+    assert choose_nine(behaviours, members, [], range(len(members)), None).chosen == [2, 4]
+    behaviours, members = model_setup(["sin(t); 0; cos(t)", "sin(t); x; 0"], "axes")
+    assert choose_nine(behaviours, members, [], range(2), None).chosen == [1]
+
+
+def test_cells_apart_on_a_few_vertices_only_are_look_alikes():
+    # On the sphere of radius 5, |z| > 4.95 is 1 % of the surface: the second differs
+    # from the first there only (floor(z * z / 24.5) is 1 there, 0 elsewhere); the
+    # third where |z| > 4, a fifth of it.
+    texts = ["0.3 * sin(x)", "0.3 * sin(x) + floor(z * z / 24.5)", "0.3 * sin(x) + 0.5 * floor(z * z / 16)"]
+    behaviours, members = model_setup(texts)
+    assert choose_nine(behaviours, members, [], range(3), None).chosen == [0, 2]
