@@ -206,14 +206,14 @@ def test_a_slip_of_the_hand_is_one_click_from_undone(model):
 
 
 @pytest.mark.parametrize("chooser", ["nine", "diverse"])
-def test_a_static_rigid_shift_is_dead_but_a_moving_one_and_an_inflation_are_not(chooser):
+def test_a_rigid_translation_is_dead_static_or_moving_but_an_inflation_is_not(chooser):
     from shapebreeder.evolution.showcase import choose_nine
 
     choose = choose_nine if chooser == "nine" else choose_diverse
     forest, behaviours = model_behaviours()
-    members = add(forest, "0.8", "-1.5", "sin(t)", "0.5 * sin(x)")
+    members = add(forest, "0.8", "-1.5", "sin(t) * x", "0.5 * sin(x)", "sin(t)", "sin(floor(sin(t)))")
     chosen = choose(behaviours, members, [], range(len(members)), None, 9).chosen
-    assert sorted(chosen) == [2, 3]  # constants move the whole model and nothing of its shape
+    assert sorted(chosen) == [2, 3]  # the rest move the whole model and nothing of its shape
     forest, axes = model_behaviours("axes")
     members = [tuple(forest.add(parse(t)) for t in trees) for trees in (["0.5", "-0.3", "1.2"], ["0.5", "y", "1.2"])]
     assert choose(axes, members, [], range(2), None, 9).chosen == [1]
@@ -296,10 +296,14 @@ def test_cells_apart_for_a_moment_of_the_loop_only_look_alike(mode):
     assert behaviours.times == 3
     shown = np.zeros((1, behaviours.size), dtype=np.float32)
     at_times = behaviours.by_time(np.arange(behaviours.size, dtype=np.float32))[0]  # each sample's flat index
+    band = len(at_times) // 10  # a tenth of the values: more than a sliver of the surface
     once = np.zeros(behaviours.size, dtype=np.float32)
-    once[at_times[5, 0].astype(int)] = 2 * APART  # one value, at the first time only
+    once[at_times[:band, 0].astype(int)] = 2 * APART  # at the first time only
     twice = once.copy()
-    twice[at_times[7, 2].astype(int)] = 2 * APART  # and another at the last
+    twice[at_times[:band, 2].astype(int)] = 2 * APART  # and at the last
+    sliver = np.zeros(behaviours.size, dtype=np.float32)
+    sliver[at_times[5, :].astype(int)] = 2 * APART  # at every time, on one value only
+    assert _alike_any(shown, sliver, behaviours)
     assert _alike_any(shown, once, behaviours)
     assert not _alike_any(shown, twice, behaviours)
 
