@@ -3,7 +3,7 @@
 ``MODELS``: the three shipped in shapebreeder/models (the human, the bunny,
 Suzanne: the tuning models) and five that tuning never touches, under
 bench/models (see its CREDITS.md): the front end's procedural teapot, torus
-knot and sphere (web/src/procedural.ts, written by bench/models/procedural.mjs
+knot and sphere (web/src/rendering/procedural.ts, written by bench/models/procedural.mjs
 with the same parameters and welding), a low-poly chess rook (110 vertices) and
 a rigged four-legged creature in its rest pose (both made in Blender,
 bench/models/blender_models.py).

@@ -1,5 +1,5 @@
 // Writes teapot.json, torus-knot.json and sphere.json beside this file: the front
-// end's procedural built-ins (web/src/procedural.ts, same parameters), welded at
+// end's procedural built-ins (web/src/rendering/procedural.ts, same parameters), welded at
 // the page's tolerance like a loaded file, as three.js BufferGeometry JSON with
 // positions rounded to 5 decimals.  Run from the repo root: node bench/models/procedural.mjs
 import { writeFileSync } from 'node:fs';
@@ -12,7 +12,7 @@ const { SphereGeometry, TorusKnotGeometry, BufferGeometry, BufferAttribute } = a
 const { TeapotGeometry } = await import(pathToFileURL(join(three, 'examples', 'jsm', 'geometries', 'TeapotGeometry.js')));
 const { mergeVertices } = await import(pathToFileURL(join(three, 'examples', 'jsm', 'utils', 'BufferGeometryUtils.js')));
 
-const WELD_TOLERANCE = 1e-4; // web/src/loaders.ts
+const WELD_TOLERANCE = 1e-4; // web/src/rendering/loaders.ts
 const models = {
   teapot: new TeapotGeometry(0.8, 16),
   'torus-knot': new TorusKnotGeometry(0.6, 0.2, 256, 32),
