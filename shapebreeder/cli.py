@@ -104,16 +104,25 @@ def _load_genome(spec: str, database_url: str):
 
 
 def bake_command(args) -> int:
-    from . import bake
+    from .export import FORMATS, InvalidExport
+    from .export.files import export_file
     from .meshes import parse_model
 
     genome = _load_genome(args.perturbation, _database_url(args))
-    mesh = bake.bake(genome, parse_model(json.loads(Path(args.model).read_text())), t=args.t, amplitude=args.amplitude)
-    fmt = args.format or Path(args.output).suffix.lstrip(".").lower() or "glb"
-    if fmt not in bake.WRITERS:
-        raise SystemExit(f"unknown format {fmt!r}; use one of {', '.join(bake.WRITERS)}")
-    Path(args.output).write_bytes(bake.WRITERS[fmt](mesh))
-    print(f"wrote {args.output} ({mesh.vertex_count} vertices, t={args.t})")
+    fmt = "glb-animation" if args.animation else (args.format or Path(args.output).suffix.lstrip(".").lower() or "glb")
+    if fmt not in FORMATS:
+        raise SystemExit(f"unknown format {fmt!r}; use one of {', '.join(f for f in FORMATS if f != 'glb-animation')}"
+                         " or --animation")
+    mesh = parse_model(json.loads(Path(args.model).read_text()))
+    try:
+        exported = export_file(genome, mesh, fmt, t=args.t, amplitude=args.amplitude, frames=args.frames,
+                               size_mm=args.size_mm)
+    except InvalidExport as error:
+        raise SystemExit(str(error)) from None
+    Path(args.output).write_bytes(exported.data)
+    facts = "".join(f", {name.lower()} {value}" for name, value in exported.facts.items())
+    when = "one loop, t -10..10" if args.animation else f"t={args.t}"
+    print(f"wrote {args.output} ({len(exported.data):,} bytes, {mesh.vertex_count} vertices, {when}{facts})")
     return 0
 
 
@@ -149,12 +158,19 @@ def build_parser() -> argparse.ArgumentParser:
     init_parser.add_argument("--database")
     init_parser.set_defaults(run=init_db)
 
-    bake_parser = commands.add_parser("bake", help="bake a perturbation onto a model (three.js JSON) at time t")
+    bake_parser = commands.add_parser("bake", help="bake a perturbation onto a model (three.js JSON) at time t, "
+                                                  "or one loop of it (--animation)")
     bake_parser.add_argument("--perturbation", required=True, help="a saved perturbation's id, or a .json file")
     bake_parser.add_argument("--model", required=True, help="a three.js JSON model file")
     bake_parser.add_argument("--t", type=float, default=0.0, help="time in seconds")
     bake_parser.add_argument("--amplitude", type=float, default=1.0)
-    bake_parser.add_argument("--format", choices=["glb", "obj", "json"], help="default: from the output's extension")
+    bake_parser.add_argument("--format", choices=["glb", "obj", "json", "stl", "3mf"],
+                             help="default: from the output's extension")
+    bake_parser.add_argument("--animation", action="store_true",
+                             help="one loop (t over -10..10, 20 s) as a GLB with morph targets and a weights animation")
+    bake_parser.add_argument("--frames", type=int, help="--animation: frames baked (default by the model's size)")
+    bake_parser.add_argument("--size-mm", type=float, default=100.0,
+                             help="stl and 3mf: the rest pose's largest extent in millimetres")
     bake_parser.add_argument("-o", "--output", required=True)
     bake_parser.add_argument("--database")
     bake_parser.set_defaults(run=bake_command)

@@ -40,3 +40,30 @@ def test_shader_from_a_saved_id(tmp_path, capsys):
     saved = client.post("/api/perturbations", json={"name": "x", "genome": GENOME}).get_json()
     assert main(["shader", "--perturbation", str(saved["id"]), "--target", "glsl", "--database", url]) == 0
     assert capsys.readouterr().out.startswith("#version 300 es")
+
+
+def test_bake_animation_and_print_formats(tmp_path, capsys):
+    from shapebreeder.export import glb_animation
+    from consumers import glb_animation_positions
+    from shapebreeder.bake import bake
+
+    genome_file = tmp_path / "wave.json"
+    genome_file.write_text(json.dumps(GENOME))
+    model = SAMPLES_DIR / "bunny.json"
+    out = tmp_path / "loop.glb"
+    assert main(["bake", "--perturbation", str(genome_file), "--model", str(model), "--animation", "--frames", "11",
+                 "-o", str(out)]) == 0
+    assert "one loop" in capsys.readouterr().out
+    mesh = parse_model(json.loads(model.read_text()))
+    expected = bake(validate_genome(GENOME), mesh, t=glb_animation.frame_times(11)[4]).vertices
+    np.testing.assert_allclose(glb_animation_positions(out.read_bytes(), 8.0), expected, atol=2e-3)
+    stl = tmp_path / "part.stl"
+    assert main(["bake", "--perturbation", str(genome_file), "--model", str(model), "-o", str(stl)]) == 0
+    assert "folded-faces" in capsys.readouterr().out and stl.stat().st_size > 84
+    try:
+        main(["bake", "--perturbation", str(genome_file), "--model", str(model), "--animation", "--frames", "1",
+              "-o", str(out)])
+    except SystemExit as error:
+        assert "frames must be between" in str(error)
+    else:
+        raise AssertionError("one frame was accepted")

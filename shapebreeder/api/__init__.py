@@ -9,7 +9,7 @@ from flask import Flask, send_from_directory
 
 from ..storage.db import Database, default_url
 from ..storage.migrate import upgrade
-from . import docs, evolutions, meta, models, perturbations
+from . import docs, evolutions, exports, meta, models, perturbations
 from .endpoints import CONVERTERS
 from .problems import Problem, register_error_handlers
 from .security import register_security, settings_from_environment
@@ -37,7 +37,7 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
     app.extensions["shapebreeder.database"] = database
     app.url_map.converters.update(CONVERTERS)
 
-    for blueprint in (meta.bp, docs.bp, evolutions.bp, perturbations.bp, models.bp):
+    for blueprint in (meta.bp, docs.bp, evolutions.bp, perturbations.bp, models.bp, exports.bp):
         app.register_blueprint(blueprint, url_prefix="/api")
     register_error_handlers(app)
     register_security(app)

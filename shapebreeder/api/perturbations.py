@@ -4,23 +4,22 @@ from __future__ import annotations
 
 import base64
 import binascii
-import json
 from datetime import timezone
 
 from flask import Blueprint, Response, url_for
 
-from .. import bake as baking
-from ..expr import glsl
+from ..export import FORMATS
 from ..expr.tree import genome_text, validate_genome
-from ..meshes import parse_model
 from ..storage import models as model_store
 from ..storage import perturbations as store
 from ..storage.samples import DEFAULT_MODEL_ID
 from .context import database
+from .exports import download, shader_code
 from .endpoints import endpoint
 from .models import bearer_token
 from .problems import Problem
 from .schemas import (
+    AnimationQuery,
     BakeQuery,
     PerturbationCreated,
     PerturbationIn,
@@ -38,6 +37,7 @@ SAVED = {
     "read": ("perturbations_read", _ID, None),
     "shader": ("perturbations_shader", _ID, None),
     "bake": ("perturbations_bake", _ID, None),
+    "animation": ("perturbations_animation", _ID, None),
     "thumbnail": ("perturbations_thumbnail", _ID, None),
     "delete": ("perturbations_delete", {**_ID, "header.Authorization": "Bearer {$response.body#/owner_token}"}, None),
     "seed_an_evolution": ("evolutions_create", {}, {"seed_perturbation_id": "$response.body#/id"}),
@@ -45,7 +45,6 @@ SAVED = {
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MAX_THUMBNAIL_BYTES = 512 * 1024
-SHADER_FILES = {"three": "perturbation.js", "glsl": "perturbation.vert", "godot": "perturbation.gdshader"}
 
 
 def _utc(value):
@@ -127,18 +126,23 @@ def thumbnail(perturbation_id: int):
 @endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/shader", "Shader code: three.js, GLSL ES 3.00 or Godot 4",
           query=ShaderQuery, response=ShaderOut, errors=(400, 404))
 def shader(perturbation_id: int, query: ShaderQuery):
-    genome = validate_genome(store.get(database(), perturbation_id).genome)
-    return ShaderOut(target=query.target, filename=SHADER_FILES[query.target], code=glsl.TARGETS[query.target](genome))
+    return shader_code(validate_genome(store.get(database(), perturbation_id).genome), query.target)
 
 
-@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/bake", "The perturbation baked onto a model at time t",
-          query=BakeQuery, errors=(400, 404), content_type=tuple(baking.FORMATS.values()))
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/bake",
+          "The perturbation baked onto a model at time t: glb, obj, json, or stl / 3mf (millimetres) to print",
+          query=BakeQuery, errors=(400, 404),
+          content_type=tuple(FORMATS[f].media_type for f in ("glb", "obj", "json", "stl", "3mf")))
 def bake(perturbation_id: int, query: BakeQuery):
     row = store.get(database(), perturbation_id)
-    genome = validate_genome(row.genome)
-    model = model_store.get(database(), query.model or row.model_id or DEFAULT_MODEL_ID)
-    mesh = baking.bake(genome, parse_model(json.loads(model.geometry)), t=query.t, amplitude=query.amplitude)
-    data = baking.WRITERS[query.format](mesh)
-    response = Response(data, mimetype=baking.FORMATS[query.format])
-    response.headers["Content-Disposition"] = f'attachment; filename="perturbation-{perturbation_id}.{query.format}"'
-    return response
+    return download(validate_genome(row.genome), query.model or row.model_id or DEFAULT_MODEL_ID, query.format,
+                    f"perturbation-{perturbation_id}", t=query.t, amplitude=query.amplitude, size_mm=query.size_mm)
+
+
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/animation",
+          "One loop of the animation (t over -10..10, 20 s) as a GLB with morph targets and a weights animation",
+          query=AnimationQuery, errors=(400, 404), content_type=FORMATS["glb-animation"].media_type)
+def animation(perturbation_id: int, query: AnimationQuery):
+    row = store.get(database(), perturbation_id)
+    return download(validate_genome(row.genome), query.model or row.model_id or DEFAULT_MODEL_ID, "glb-animation",
+                    f"perturbation-{perturbation_id}", amplitude=query.amplitude, frames=query.frames)

@@ -7,6 +7,7 @@ from pydantic import ValidationError
 from werkzeug.exceptions import HTTPException
 
 from ..evolution import EvolutionError, InvalidParams, InvalidPick
+from ..export import InvalidExport
 from ..expr import ExprError
 from ..meshes import InvalidModel
 from ..storage.errors import Conflict, NotFound
@@ -63,6 +64,10 @@ def register_error_handlers(app: Flask) -> None:
     def _model(error: InvalidModel):
         status = 413 if "more than" in str(error) else 422
         return problem_response(status, "Invalid model", str(error))
+
+    @app.errorhandler(InvalidExport)
+    def _export(error: InvalidExport):
+        return problem_response(422, "Invalid export settings", str(error))
 
     @app.errorhandler(InvalidParams)
     def _params(error: InvalidParams):

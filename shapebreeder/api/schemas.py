@@ -17,6 +17,8 @@ from pydantic import (
 )
 
 from ..evolution.params import FITNESS_METHODS, MAX_SEED, Params
+from ..export.glb_animation import MAX_FRAMES, MIN_FRAMES
+from ..export.print3d import DEFAULT_SIZE_MM
 from ..expr.primitives import PRIMITIVES, VARIABLES
 from ..expr.tree import MAX_CONSTANT, MAX_DEPTH, MAX_NODES, MODES
 
@@ -315,8 +317,11 @@ class PerturbationQuery(Strict):
     cursor: QueryText | None = CURSOR
 
 
+ShaderTarget = Literal["three", "glsl", "godot"]
+
+
 class ShaderQuery(Strict):
-    target: Literal["three", "glsl", "godot"] = "three"
+    target: ShaderTarget = "three"
 
 
 class ShaderOut(BaseModel):
@@ -325,11 +330,49 @@ class ShaderOut(BaseModel):
     code: str
 
 
+FrameFormat = Literal["glb", "obj", "json", "stl", "3mf"]
+T_FIELD = Field(default=0.0, ge=-1e6, le=1e6, allow_inf_nan=False, description="time in seconds (the loop is -10..10)")
+AMPLITUDE_FIELD = Field(default=1.0, ge=-100, le=100, allow_inf_nan=False)
+SIZE_FIELD = Field(default=DEFAULT_SIZE_MM, ge=1, le=10_000, allow_inf_nan=False,
+                   description="stl and 3mf: the rest pose's largest extent in millimetres")
+FRAMES_FIELD = Field(default=None, ge=MIN_FRAMES, le=MAX_FRAMES,
+                     description="frames of the loop baked (default: by the model's size, 61 for small models)")
+
+
 class BakeQuery(Strict):
     model: Token | None = None
-    t: float = Field(default=0.0, ge=-1e6, le=1e6, allow_inf_nan=False)
-    amplitude: float = Field(default=1.0, ge=-100, le=100, allow_inf_nan=False)
-    format: Literal["glb", "obj", "json"] = "glb"
+    t: float = T_FIELD
+    amplitude: float = AMPLITUDE_FIELD
+    format: FrameFormat = "glb"
+    size_mm: float = SIZE_FIELD
+
+
+class AnimationQuery(Strict):
+    model: Token | None = None
+    frames: int | None = FRAMES_FIELD
+    amplitude: float = AMPLITUDE_FIELD
+
+
+class BakeIn(Strict):
+    """A bake of a genome that is not saved: the same settings as the GET endpoints."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"genome": {"mode": "uniform", "trees": [["sin", ["mul", "y", "t"]]]}, "format": "glb-animation"},
+        {"genome": {"mode": "uniform", "trees": [["sin", "y"]]}, "model": "bunny", "format": "stl", "t": 2.5},
+    ]})
+
+    genome: GenomeIn
+    model: Token | None = Field(default=None, description="a model id (default: human)")
+    format: Literal["glb", "obj", "json", "stl", "3mf", "glb-animation"] = "glb"
+    t: Number = T_FIELD
+    amplitude: Number = AMPLITUDE_FIELD
+    size_mm: Number = SIZE_FIELD
+    frames: Whole | None = FRAMES_FIELD
+
+
+class ShaderIn(Strict):
+    genome: GenomeIn
+    target: ShaderTarget = "three"
 
 
 # --- models -----------------------------------------------------------------------

@@ -1,0 +1,59 @@
+"""Exports of a genome that is not saved (POST /shaders, POST /bakes), and the one
+place that turns an export into a download, shared with the gallery's GET endpoints."""
+
+from __future__ import annotations
+
+import json
+
+from flask import Blueprint, Response
+
+from ..export import FORMATS
+from ..export.files import export_file
+from ..expr import glsl
+from ..expr.tree import Genome, validate_genome
+from ..meshes import parse_model
+from ..storage import models as model_store
+from ..storage.samples import DEFAULT_MODEL_ID
+from .context import database
+from .endpoints import endpoint
+from .schemas import BakeIn, ShaderIn, ShaderOut
+
+bp = Blueprint("exports", __name__)
+
+SHADER_FILES = {"three": "perturbation.js", "glsl": "perturbation.vert", "godot": "perturbation.gdshader"}
+SHADERS = glsl.TARGETS
+# What the export says about itself, as response headers the dialog can read.
+FACT_HEADER = "X-Shapebreeder-{}"
+EXPOSED_HEADERS = "Content-Length, Content-Disposition, " + ", ".join(
+    FACT_HEADER.format(name) for name in ("Folded-Faces", "Watertight", "Frames", "Targets", "Max-Error"))
+
+
+def shader_code(genome: Genome, target: str) -> ShaderOut:
+    return ShaderOut(target=target, filename=SHADER_FILES[target], code=SHADERS[target](genome))
+
+
+def download(genome: Genome, model_id: str, fmt: str, stem: str, **settings) -> Response:
+    """The file of ``genome`` on the stored model ``model_id`` in format ``fmt``, as an attachment."""
+    model = model_store.get(database(), model_id)
+    exported = export_file(genome, parse_model(json.loads(model.geometry)), fmt, **settings)
+    response = Response(exported.data, mimetype=exported.media_type)
+    suffix = "-loop" if fmt == "glb-animation" else ""
+    response.headers["Content-Disposition"] = f'attachment; filename="{stem}{suffix}.{exported.extension}"'
+    for name, value in exported.facts.items():
+        response.headers[FACT_HEADER.format(name)] = value
+    response.headers["Access-Control-Expose-Headers"] = EXPOSED_HEADERS
+    return response
+
+
+@endpoint(bp, "POST", "/shaders", "Shader code for a genome that is not saved (three.js, GLSL ES 3.00, Godot 4, ...)",
+          body=ShaderIn, response=ShaderOut)
+def shader(body: ShaderIn):
+    return shader_code(validate_genome(body.genome.as_json()), body.target)
+
+
+@endpoint(bp, "POST", "/bakes", "A genome that is not saved, baked onto a model: one frame, or one loop (glb-animation)",
+          body=BakeIn, errors=(404,), content_type=tuple(dict.fromkeys(f.media_type for f in FORMATS.values())))
+def bake(body: BakeIn):
+    genome = validate_genome(body.genome.as_json())
+    return download(genome, body.model or DEFAULT_MODEL_ID, body.format, "perturbation", t=body.t,
+                    amplitude=body.amplitude, frames=body.frames, size_mm=body.size_mm)
