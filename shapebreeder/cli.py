@@ -130,7 +130,19 @@ def shader_command(args) -> int:
     from .expr import glsl
 
     genome = _load_genome(args.perturbation, _database_url(args))
-    code = glsl.TARGETS[args.target](genome)
+    if args.target in ("unity", "unreal"):
+        from .expr import hlsl
+        from .meshes import normalisation, parse_model
+
+        # The snippet carries the model's normalisation; without a model it assumes one
+        # already in shapebreeder units (a GLB or OBJ baked by `shapebreeder bake`).
+        norm = hlsl.Normalisation()
+        if args.model:
+            norm = hlsl.Normalisation(*normalisation(parse_model(json.loads(Path(args.model).read_text()))))
+        make = hlsl.unity_custom_function if args.target == "unity" else hlsl.unreal_custom_node
+        code = make(genome, norm)
+    else:
+        code = glsl.TARGETS[args.target](genome)
     if args.output:
         Path(args.output).write_text(code)
     else:
@@ -177,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     shader_parser = commands.add_parser("shader", help="print a perturbation's shader")
     shader_parser.add_argument("--perturbation", required=True, help="a saved perturbation's id, or a .json file")
-    shader_parser.add_argument("--target", choices=["three", "glsl", "godot"], default="glsl")
+    shader_parser.add_argument("--target", choices=["three", "glsl", "godot", "unity", "unreal"], default="glsl")
+    shader_parser.add_argument("--model", help="unity, unreal: the three.js JSON model whose normalisation to carry")
     shader_parser.add_argument("-o", "--output")
     shader_parser.add_argument("--database")
     shader_parser.set_defaults(run=shader_command)

@@ -164,15 +164,21 @@ def parse_model(raw: Any) -> Mesh:
     return Mesh(vertices, normals, faces)
 
 
+def normalisation(mesh: Mesh) -> tuple[tuple[float, float, float], float]:
+    """(centre, scale) with normalised = (vertex - centre) * scale."""
+    low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    extent = float((high - low).max())
+    centre = (low + high) / 2
+    return (float(centre[0]), float(centre[1]), float(centre[2])), NORMALISED_EXTENT / extent if extent > 0 else 1.0
+
+
 def normalise(mesh: Mesh) -> Mesh:
     """Centre the bounding box at the origin and scale its largest extent to 10.
 
     The web client does the same on load, so x, y, z mean the same in both.
     """
-    low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
-    extent = float((high - low).max())
-    scale = NORMALISED_EXTENT / extent if extent > 0 else 1.0
-    vertices = (mesh.vertices - (low + high) / 2) * scale
+    centre, scale = normalisation(mesh)
+    vertices = (mesh.vertices - np.array(centre)) * scale
     normals = mesh.normals if mesh.normals is not None else vertex_normals(vertices, mesh.faces)
     return Mesh(vertices, normals, mesh.faces)
 

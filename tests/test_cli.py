@@ -67,3 +67,17 @@ def test_bake_animation_and_print_formats(tmp_path, capsys):
         assert "frames must be between" in str(error)
     else:
         raise AssertionError("one frame was accepted")
+
+
+def test_engine_shaders_carry_the_model_normalisation(tmp_path, capsys):
+    genome_file = tmp_path / "g.json"
+    genome_file.write_text(json.dumps(GENOME))
+    assert main(["shader", "--perturbation", str(genome_file), "--target", "unity",
+                 "--model", str(SAMPLES_DIR / "bunny.json")]) == 0
+    from shapebreeder.meshes import normalisation
+
+    centre, scale = normalisation(parse_model(json.loads((SAMPLES_DIR / "bunny.json").read_text())))
+    code = capsys.readouterr().out
+    assert "ShapebreederPerturbation_float" in code and f"SB_SCALE = {scale!r}"[:20] in code
+    assert main(["shader", "--perturbation", str(genome_file), "--target", "unreal"]) == 0
+    assert "TransformLocalVectorToWorld" in capsys.readouterr().out

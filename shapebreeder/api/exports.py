@@ -9,9 +9,9 @@ from flask import Blueprint, Response
 
 from ..export import FORMATS
 from ..export.files import export_file
-from ..expr import glsl
+from ..expr import glsl, hlsl
 from ..expr.tree import Genome, validate_genome
-from ..meshes import parse_model
+from ..meshes import normalisation, parse_model
 from ..storage import models as model_store
 from ..storage.samples import DEFAULT_MODEL_ID
 from .context import database
@@ -20,16 +20,23 @@ from .schemas import BakeIn, ShaderIn, ShaderOut
 
 bp = Blueprint("exports", __name__)
 
-SHADER_FILES = {"three": "perturbation.js", "glsl": "perturbation.vert", "godot": "perturbation.gdshader"}
-SHADERS = glsl.TARGETS
+SHADER_FILES = {"three": "perturbation.js", "glsl": "perturbation.vert", "godot": "perturbation.gdshader",
+                "unity": "ShapebreederPerturbation.hlsl", "unreal": "perturbation-unreal-custom-node.hlsl"}
+# The game engines' snippets carry the model's normalisation; the GLSL targets take it as a uniform.
+ENGINE_SHADERS = {"unity": hlsl.unity_custom_function, "unreal": hlsl.unreal_custom_node}
 # What the export says about itself, as response headers the dialog can read.
 FACT_HEADER = "X-Shapebreeder-{}"
 EXPOSED_HEADERS = "Content-Length, Content-Disposition, " + ", ".join(
     FACT_HEADER.format(name) for name in ("Folded-Faces", "Watertight", "Frames", "Targets", "Max-Error"))
 
 
-def shader_code(genome: Genome, target: str) -> ShaderOut:
-    return ShaderOut(target=target, filename=SHADER_FILES[target], code=SHADERS[target](genome))
+def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
+    if target in ENGINE_SHADERS:
+        centre, scale = normalisation(parse_model(json.loads(model_store.get(database(), model_id).geometry)))
+        code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
+    else:
+        code = glsl.TARGETS[target](genome)
+    return ShaderOut(target=target, filename=SHADER_FILES[target], code=code)
 
 
 def download(genome: Genome, model_id: str, fmt: str, stem: str, **settings) -> Response:
@@ -45,10 +52,10 @@ def download(genome: Genome, model_id: str, fmt: str, stem: str, **settings) -> 
     return response
 
 
-@endpoint(bp, "POST", "/shaders", "Shader code for a genome that is not saved (three.js, GLSL ES 3.00, Godot 4, ...)",
-          body=ShaderIn, response=ShaderOut)
+@endpoint(bp, "POST", "/shaders", "Shader code for a genome that is not saved (three.js, GLSL ES 3.00, Godot 4, "
+          "Unity Shader Graph, Unreal Custom node)", body=ShaderIn, response=ShaderOut, errors=(404,))
 def shader(body: ShaderIn):
-    return shader_code(validate_genome(body.genome.as_json()), body.target)
+    return shader_code(validate_genome(body.genome.as_json()), body.target, body.model or DEFAULT_MODEL_ID)
 
 
 @endpoint(bp, "POST", "/bakes", "A genome that is not saved, baked onto a model: one frame, or one loop (glb-animation)",

@@ -123,10 +123,12 @@ def thumbnail(perturbation_id: int):
     return response
 
 
-@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/shader", "Shader code: three.js, GLSL ES 3.00 or Godot 4",
+@endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/shader",
+          "Shader code: three.js, GLSL ES 3.00, Godot 4, Unity Shader Graph Custom Function, Unreal Custom node",
           query=ShaderQuery, response=ShaderOut, errors=(400, 404))
 def shader(perturbation_id: int, query: ShaderQuery):
-    return shader_code(validate_genome(store.get(database(), perturbation_id).genome), query.target)
+    row = store.get(database(), perturbation_id)
+    return shader_code(validate_genome(row.genome), query.target, query.model or row.model_id or DEFAULT_MODEL_ID)
 
 
 @endpoint(bp, "GET", "/perturbations/<id:perturbation_id>/bake",

@@ -317,11 +317,14 @@ class PerturbationQuery(Strict):
     cursor: QueryText | None = CURSOR
 
 
-ShaderTarget = Literal["three", "glsl", "godot"]
+ShaderTarget = Literal["three", "glsl", "godot", "unity", "unreal"]
+SHADER_MODEL_FIELD = Field(default=None, description="unity and unreal: the model whose normalisation the snippet "
+                                                     "carries (default: the perturbation's, or human)")
 
 
 class ShaderQuery(Strict):
     target: ShaderTarget = "three"
+    model: Token | None = SHADER_MODEL_FIELD
 
 
 class ShaderOut(BaseModel):
@@ -373,6 +376,7 @@ class BakeIn(Strict):
 class ShaderIn(Strict):
     genome: GenomeIn
     target: ShaderTarget = "three"
+    model: Token | None = SHADER_MODEL_FIELD
 
 
 # --- models -----------------------------------------------------------------------

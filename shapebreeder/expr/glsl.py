@@ -54,11 +54,21 @@ def expression(tree: Tree) -> str:
     return out[0]
 
 
-def displacement_function(genome: Genome) -> str:
-    """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
+def scalar_functions(genome: Genome) -> str:
+    """The helpers and one ``float sb_fN(float x, float y, float z, float t)`` per tree.
+
+    Scalar code only, so it is HLSL as it stands: hlsl.py builds Unity's and Unreal's
+    snippets from this same text.
+    """
     lines = [GLSL_HELPERS.rstrip("\n")]
     for index, tree in enumerate(genome.trees):
         lines.append(f"float sb_f{index}(float x, float y, float z, float t) {{ return {expression(tree)}; }}")
+    return "\n".join(lines)
+
+
+def displacement_function(genome: Genome) -> str:
+    """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
+    lines = [scalar_functions(genome)]
     if genome.mode == "axes":
         raw = "vec3(sb_f0(p.x, p.y, p.z, t), sb_f1(p.x, p.y, p.z, t), sb_f2(p.x, p.y, p.z, t))"
     elif genome.mode == "normal":

@@ -105,3 +105,23 @@ def test_animation_bad_query(client):
     assert client.get(f"/api/perturbations/{created['id']}/animation?amplitude=nan").status_code == 422
     assert client.get(f"/api/perturbations/{created['id']}/animation?model=nope").status_code == 404
     assert client.get("/api/perturbations/999/animation").status_code == 404
+
+
+def test_engine_shaders_carry_the_models_normalisation(client):
+    from shapebreeder.meshes import normalisation
+
+    created = save(client, model_id="bunny")
+    centre, scale = normalisation(_bunny())
+    triangle = [100.0, 0.0, 0.0, 140.0, 0.0, 2.0, 100.0, 2.0, 0.0]
+    moved = client.post("/api/models", json={"name": "moved", "model": {"data": {"attributes": {"position": {
+        "itemSize": 3, "type": "Float32Array", "array": triangle}}}}}).get_json()["id"]
+    for target, marker in (("unity", "ShapebreederPerturbation_float"), ("unreal", "TransformLocalVectorToWorld")):
+        body = client.get(f"/api/perturbations/{created['id']}/shader?target={target}").get_json()
+        assert marker in body["code"] and body["filename"].endswith(".hlsl")
+        assert repr(scale)[:10] in body["code"]
+        posted = client.post("/api/shaders", json={"genome": GENOME, "target": target, "model": "bunny"}).get_json()
+        assert posted == body
+        other = client.get(f"/api/perturbations/{created['id']}/shader?target={target}&model={moved}").get_json()
+        # (sample models are stored centred at 0 with extent 2; the upload sits at 100..140 on x)
+        assert "float3(120.0, 1.0, 1.0)" in other["code"] and "0.25" in other["code"]
+    assert client.get(f"/api/perturbations/{created['id']}/shader?target=unity&model=nope").status_code == 404
