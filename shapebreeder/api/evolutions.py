@@ -7,6 +7,7 @@ from datetime import timezone
 from flask import Blueprint
 
 from .. import evolution as engine
+from ..evolution.extents import displaced_box
 from ..evolution.strategies import RELATIVE_COST
 from ..expr import glsl
 from ..expr.tree import Genome, genome_text, validate_genome
@@ -22,6 +23,7 @@ from .schemas import (
     BranchIn,
     CreateEvolutionIn,
     EvolutionOut,
+    ExtentOut,
     GenerationOut,
     IndividualOut,
     SeedIn,
@@ -50,9 +52,12 @@ def individual_json(ind) -> dict:
     return {"id": ind.id, "genome": ind.genome.to_json()}
 
 
-def individual_out(raw: dict) -> IndividualOut:
+def individual_out(raw: dict, model_id: str | None, params: dict) -> IndividualOut:
     genome = validate_genome(raw["genome"])
-    return IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome))
+    box = displaced_box(genome, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
+    extent = None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1]))
+    return IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
+                         glsl=glsl.three_snippet(genome), extent=extent)
 
 
 def _utc(value):
@@ -70,7 +75,7 @@ def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
     return EvolutionOut(
         id=record.id, generation=record.generation, version=record.version, params=record.params,
         model_id=record.model_id, branched_from=record.branched_from,
-        shown=[individual_out(raw) for raw in record.shown],
+        shown=[individual_out(raw, record.model_id, record.params) for raw in record.shown],
         created_at=_utc(record.created_at), updated_at=_utc(record.updated_at),
         max_generations_per_step=max_generations(record.params),
     )
@@ -147,8 +152,10 @@ def add_seed(evolution_id: str, body: SeedIn):
 @endpoint(bp, "GET", "/evolutions/<token:evolution_id>/generations/<id:number>", "One generation of the history",
           response=GenerationOut, errors=(404,))
 def generation(evolution_id: str, number: int):
+    record = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, number)
-    return GenerationOut(evolution_id=evolution_id, number=number, shown=[individual_out(r) for r in row.shown],
+    shown = [individual_out(r, record.model_id, record.params) for r in row.shown]
+    return GenerationOut(evolution_id=evolution_id, number=number, shown=shown,
                          picks=row.picks, created_at=_utc(row.created_at))
 
 

@@ -151,11 +151,22 @@ class PrimitivesOut(BaseModel):
 # --- evolutions -------------------------------------------------------------------
 
 
+class ExtentOut(BaseModel):
+    """Where a shown individual reaches (evolution/extents.py), for framing the view."""
+
+    low: tuple[float, float, float]
+    high: tuple[float, float, float]
+
+
 class IndividualOut(BaseModel):
     id: str
     genome: GenomeOut
     text: str
     glsl: str
+    extent: ExtentOut | None = Field(None, description=(
+        "a box holding the displaced model over the whole loop (t in [-10, 10], amplitude 1): "
+        "per time the 1st to 99th percentile of 500 of its vertices on each axis, joined over "
+        "8 times; null when the model has no vertices"))
 
 
 _DEFAULTS = Params()

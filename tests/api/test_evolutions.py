@@ -140,3 +140,20 @@ def test_concurrent_steps_one_wins_one_conflicts(app):
     # never a lost or duplicated generation: the generation equals 3 x the successes
     assert final["generation"] == 3 * statuses.count(200)
     assert final["version"] == 1 + statuses.count(200)
+
+
+def test_each_shown_individual_says_where_it_reaches(client):
+    # A shift of 30 clamped to max_displacement 3: the box is the model's moved by 3.
+    body = client.post("/api/evolutions", json={"params": {"population": 30, "seed": 2, "max_displacement": 3},
+                                                "seed_genome": {"mode": "uniform", "trees": [30.0]}}).get_json()
+    boxes = [i["extent"] for i in body["shown"]]
+    assert all(len(box["low"]) == 3 and len(box["high"]) == 3 for box in boxes)
+    assert all(lo <= hi for box in boxes for lo, hi in zip(box["low"], box["high"]))
+    stepped = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [body["shown"][0]["id"]]}).get_json()
+    history = client.get(f"/api/evolutions/{body['id']}/generations/0").get_json()
+    assert [i["extent"] for i in history["shown"]] == boxes
+    assert all(i["extent"] is not None for i in stepped["shown"])
+    shifted = [box for box, ind in zip(boxes, body["shown"]) if ind["text"] == "30.0"]
+    assert shifted, [i["text"] for i in body["shown"]]
+    # The human is 10 tall (y): its box shifted by 3 on every axis.
+    assert 7 < shifted[0]["high"][1] < 8.5 and -2.5 < shifted[0]["low"][1] < -1

@@ -8,6 +8,7 @@ import { Breeding } from './data/breeding';
 import type { BreedingState, PickMemory } from './data/breeding';
 import { KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR } from './rendering/cameras';
 import { AnimationClock, SPEED_MAX, SPEED_MIN } from './rendering/clock';
+import { frameOf } from './rendering/framing';
 import { Grid } from './rendering/grid';
 import type { GridInfo } from './rendering/grid';
 import { CELL_COUNT } from './rendering/layout';
@@ -57,6 +58,8 @@ export interface TestHooks {
   frames: number;
   /** Timings of the latest new nines: request, compile, first frame (ms). */
   timings: StepTiming[];
+  /** The shared view, and each cell camera's pose as last drawn. */
+  view(): { target: number[]; position: number[]; zoom: number; moved: boolean; cameras: number[][] };
 }
 
 declare global {
@@ -113,6 +116,11 @@ const hooks: TestHooks = {
   },
   frames: 0,
   timings: timer.history,
+  view() {
+    const pose = grid.rig.pose();
+    const cameras = grid.rig.cameras.map((camera) => [...camera.position.toArray(), ...camera.quaternion.toArray(), camera.zoom]);
+    return { ...pose, moved: grid.rig.moved, cameras };
+  },
 };
 window.__shapebreeder = hooks;
 
@@ -131,7 +139,8 @@ const panel = new Panel({
     refreshAnimationPanel();
   },
   setAmplitude: (value) => setAmplitude(value),
-  resetView: () => grid.rig.reset(),
+  resetView: () => run('resetView'),
+  frameView: () => run('frameView'),
   help: () => help.toggle(),
 });
 const startDialog = new StartDialog(async (params) => {
@@ -161,6 +170,7 @@ panel.showBreeding(breeding.state);
 refreshAnimationPanel();
 
 grid.rig.onChange(() => (dirty = true));
+grid.onGeometry(() => frameUnlessMoved());
 new ResizeObserver(() => (dirty = true)).observe(grid.canvas);
 bindCanvasPointer(grid.canvas, {
   cellAt: (x, y) => grid.cellAt(x, y),
@@ -180,6 +190,7 @@ window.addEventListener('hashchange', () => {
 function onBreedingChange(state: BreedingState, previous: BreedingState): void {
   if (state.shown !== previous.shown) {
     grid.setIndividuals(state.shown);
+    frameUnlessMoved();
     timer.compileDone();
     timingFramePending = true;
     hooks.ready = true;
@@ -302,7 +313,10 @@ function run(command: Command, cell = 0): void {
     case 'zoomOut':
       return rig.zoom(1 / KEY_ZOOM_FACTOR);
     case 'resetView':
-      return rig.reset();
+      rig.reset();
+      return frameNine();
+    case 'frameView':
+      return frameNine();
     case 'save':
     case 'exportShader':
     case 'downloadMesh':
@@ -313,6 +327,18 @@ function run(command: Command, cell = 0): void {
     case 'shareModel':
       return collection.run(command);
   }
+}
+
+/** Fit the shared view to where all nine reach over the loop (rendering/framing.ts). */
+function frameNine(): void {
+  const { low, high } = frameOf(breeding.state.shown.map((individual) => individual.extent), grid.modelBox(), amplitude);
+  grid.rig.frame(low, high);
+  dirty = true;
+}
+
+/** A new nine or model is framed, unless the person has turned or zoomed since the last fit. */
+function frameUnlessMoved(): void {
+  if (!grid.rig.moved) frameNine();
 }
 
 function setSolo(cell: number | null): void {

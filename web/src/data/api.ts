@@ -18,6 +18,14 @@ export interface Individual {
   text: string;
   /** GLSL declarations: the sb* uniforms, helpers and sb_displacement(). */
   glsl: string;
+  /** Where it reaches over the loop at amplitude 1 (robust to a few outlier vertices). */
+  extent?: Extent | null;
+}
+
+/** A box, [x, y, z] corners, in model units (the server's evolution/extents.py). */
+export interface Extent {
+  low: [number, number, number];
+  high: [number, number, number];
 }
 
 export interface Evolution {

@@ -28,6 +28,9 @@ export function framingDistance(radius: number, fov: number): number {
   return radius / Math.sin(MathUtils.degToRad(fov) / 2);
 }
 
+/** Room left around a framed box: its corners stay within 1 / FRAME_MARGIN of the view. */
+const FRAME_MARGIN = 1.08;
+
 /** How far one key press turns or zooms the view. */
 export const KEY_ORBIT_RADIANS = MathUtils.degToRad(10);
 export const KEY_ZOOM_FACTOR = 1.15;
@@ -36,6 +39,8 @@ export class CameraRig {
   readonly master = new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000);
   readonly cameras: PerspectiveCamera[];
   readonly controls: OrbitControls;
+  /** True once the person turned, zoomed or panned since the view was last framed. */
+  moved = false;
 
   constructor(element: HTMLElement, count: number) {
     this.cameras = Array.from({ length: count }, () => new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000));
@@ -50,23 +55,72 @@ export class CameraRig {
     // Keys come through the page's shortcut table (ui/shortcuts.ts), not OrbitControls'.
     this.controls.update();
     this.controls.saveState();
+    // 'start' and 'end' bracket the person's pointer or wheel (never update()); a
+    // press that changes nothing is a click, a pick, and leaves the view framed.
+    let interacting = false;
+    this.controls.addEventListener('start', () => (interacting = true));
+    this.controls.addEventListener('end', () => (interacting = false));
+    this.controls.addEventListener('change', () => {
+      if (interacting) this.moved = true;
+    });
+  }
+
+  /**
+   * Look at the centre of the box `low`–`high` along the current direction, from
+   * the nearest distance at which all its corners lie inside FIELD_OF_VIEW (the
+   * narrower side of any cell); zoom limits follow. Counts as not moved since.
+   */
+  frame(low: [number, number, number], high: [number, number, number]): void {
+    const centre = new Vector3(...low).add(new Vector3(...high)).multiplyScalar(0.5);
+    const back = this.master.position.clone().sub(this.controls.target);
+    if (back.lengthSq() === 0) back.set(0, 0, 1);
+    back.normalize();
+    // The camera's axes stay as they are: only its distance and target change.
+    this.master.updateMatrixWorld();
+    const right = new Vector3().setFromMatrixColumn(this.master.matrixWorld, 0).normalize();
+    const up = new Vector3().crossVectors(back, right).normalize();
+    const slope = Math.tan(MathUtils.degToRad(FIELD_OF_VIEW) / 2) / FRAME_MARGIN;
+    let distance = this.master.near * 2;
+    for (const x of [low[0], high[0]]) {
+      for (const y of [low[1], high[1]]) {
+        for (const z of [low[2], high[2]]) {
+          const corner = new Vector3(x, y, z).sub(centre);
+          const reach = Math.max(Math.abs(corner.dot(right)), Math.abs(corner.dot(up))) / slope;
+          distance = Math.max(distance, corner.dot(back) + reach);
+        }
+      }
+    }
+    this.controls.target.copy(centre);
+    this.master.position.copy(centre).addScaledVector(back, distance);
+    this.controls.minDistance = distance * 0.25;
+    this.controls.maxDistance = distance * 4;
+    this.controls.update();
+    this.moved = false;
   }
 
   /** Turn the view around the target: positive `left` turns the model to the right. */
   orbit(left: number, up: number): void {
+    this.moved = true;
     if (left !== 0) this.controls.rotateLeft(left);
     if (up !== 0) this.controls.rotateUp(up);
   }
 
   /** Zoom in by `factor` (> 1), or out (< 1). */
   zoom(factor: number): void {
+    this.moved = true;
     if (factor > 1) this.controls.dollyIn(factor);
     else if (factor < 1) this.controls.dollyOut(1 / factor);
   }
 
-  /** Back to the first view. */
+  /** Back to the first view's direction (then frame it again). */
   reset(): void {
     this.controls.reset();
+    this.moved = false;
+  }
+
+  /** The shared view, in plain numbers (for tests). */
+  pose(): { target: number[]; position: number[]; zoom: number } {
+    return { target: this.controls.target.toArray(), position: this.master.position.toArray(), zoom: this.master.zoom };
   }
 
   /**

@@ -13,9 +13,11 @@ import {
 import type { BufferGeometry, Material, Object3D, WebGLProgram } from 'three';
 import type { Individual } from '../data/api';
 import { CameraRig } from './cameras';
+import type { Box } from './framing';
 import { CELL_COUNT, cellAt, layoutCells, soloCells, toGlRect } from './layout';
 import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
+import { MODEL_EXTENT } from './models';
 import { VisibilityCheck } from './visibility';
 
 export const BACKGROUND = new Color(0x3b3f45);
@@ -71,6 +73,7 @@ export class Grid {
   private width = 0;
   private height = 0;
   private layoutChanged = true;
+  private readonly geometryListeners: Array<() => void> = [];
 
   constructor(canvas: HTMLCanvasElement, overlays: CellReport) {
     this.canvas = canvas;
@@ -89,6 +92,16 @@ export class Grid {
     this.resizeIfNeeded();
   }
 
+  /** The box of the model on show, undisplaced (MODEL_EXTENT across when none yet). */
+  modelBox(): Box {
+    const box = this.meshes[0]?.geometry.boundingBox;
+    if (box === null || box === undefined || box.isEmpty()) {
+      const half = MODEL_EXTENT / 2;
+      return { low: [-half, -half, -half], high: [half, half, half] };
+    }
+    return { low: box.min.toArray(), high: box.max.toArray() };
+  }
+
   /** Show `geometry` (normalised) in every cell; the nine meshes share it. */
   setGeometry(geometry: BufferGeometry): void {
     const previous = this.meshes[0]?.geometry;
@@ -105,6 +118,12 @@ export class Grid {
       for (const mesh of this.meshes) mesh.geometry = geometry;
     }
     if (previous !== undefined && previous !== geometry) previous.dispose();
+    for (const listener of this.geometryListeners) listener();
+  }
+
+  /** Call `listener` after each new model geometry. */
+  onGeometry(listener: () => void): void {
+    this.geometryListeners.push(listener);
   }
 
   /** Show these individuals, one per cell; disposes the materials they replace. */

@@ -16,6 +16,7 @@ export interface PanelActions {
   setTime(time: number): void;
   setAmplitude(amplitude: number): void;
   resetView(): void;
+  frameView(): void;
   help(): void;
 }
 
@@ -82,6 +83,7 @@ export class Panel {
     this.start.addEventListener('click', () => actions.start());
     this.play.addEventListener('click', () => actions.playPause());
     byId('reset-view').addEventListener('click', () => actions.resetView());
+    byId('frame-view').addEventListener('click', () => actions.frameView());
     byId('help-button').addEventListener('click', () => actions.help());
     this.sliders.speed.input.addEventListener('input', () => actions.setSpeed(Number(this.sliders.speed.input.value)));
     this.sliders.time.input.addEventListener('input', () => actions.setTime(Number(this.sliders.time.input.value)));

@@ -23,6 +23,7 @@ export type Command =
   | 'zoomIn'
   | 'zoomOut'
   | 'resetView'
+  | 'frameView'
   | 'grid'
   | 'help'
   // The gallery and models (ui/collection.ts).
@@ -66,7 +67,8 @@ export const SHORTCUTS: Shortcut[] = [
     group: 'View',
   },
   { commands: ['zoomIn', 'zoomOut'], keys: ['+', ' / ', '−'], does: 'Zoom in / out', group: 'View' },
-  { commands: ['resetView'], keys: ['R'], does: 'Reset the view', group: 'View' },
+  { commands: ['frameView'], keys: ['Z'], does: 'Frame the nine: fit the view to where all nine reach', group: 'View' },
+  { commands: ['resetView'], keys: ['R'], does: 'Reset the view (the first direction, framed)', group: 'View' },
   { commands: ['solo'], keys: ['Shift', ' + ', '1', ' – ', '9'], does: 'See that cell alone, large', group: 'View' },
   { commands: ['grid'], keys: ['Esc'], does: 'Back to all nine', group: 'View' },
   { commands: ['help'], keys: ['?'], does: 'This help', group: 'View' },
@@ -106,6 +108,7 @@ const BY_KEY: Record<string, Command> = {
   '-': 'zoomOut',
   '_': 'zoomOut',
   r: 'resetView',
+  z: 'frameView',
   Escape: 'grid',
   '?': 'help',
   k: 'save',
