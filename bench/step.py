@@ -10,9 +10,13 @@ Run alone: ``.venv/bin/python bench/step.py`` (``--quick`` for a smoke run).
 (b) shapebreeder.evolution.step with ``fitness="paper"``: the same step (score
     the population against the pick, select, vary, score the offspring, choose
     the nine shown);
-(c) the default strategy, ``fitness="guided"`` (docs/evolution.md), as the API
+(c) the guided strategy, ``fitness="guided"`` (docs/evolution.md), as the API
     runs it: on the default human model, after a few picks, so that it has
-    rounds to learn from, constants to fit and a step size.
+    rounds to learn from, constants to fit and a step size; at population 100,
+    and at the default population 300 (the default step, issue 12's target).
+
+Times are CPU time of this one process (``--wall`` for wall time): on a shared
+machine other processes' work inflates the wall clock, not what a step costs.
 
 Both start from a population evolved for a few steps (the first generation's
 trees are smaller than later ones).  Every figure is the best of a few repeats:
@@ -22,6 +26,13 @@ State JSON for that population.
 """
 
 from __future__ import annotations
+
+import os
+
+# One BLAS thread, as the server runs (shapebreeder/__init__.py): set before
+# DEAP loads numpy.
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
 
 import argparse
 import functools
@@ -46,6 +57,9 @@ STEP_RATIO_TARGET = 100.0
 # the showcase's whole-loop check); the API budgets it at RELATIVE_COST paper
 # steps, and so does this target.
 GUIDED_RATIO_TARGET = STEP_RATIO_TARGET / RELATIVE_COST["guided"]
+# Issue 12: the default step (guided, population 300) as cheap, relative to the
+# prototype, as the paper step.
+DEFAULT_RATIO_TARGET = 100.0
 EVALUATION_RATIO_TARGET = 150.0
 BIG_STEP_TARGET = 0.6  # seconds, population 10,000
 GRID = [-10.0 + 20.0 * k / 9 for k in range(10)]
@@ -53,12 +67,17 @@ POINTS = [(x, y, z, t) for x in GRID for y in GRID for z in GRID for t in GRID]
 MAX_DISPLACEMENT = 5.0
 
 
+# CPU time of this process (one thread): what a server pays, and on a shared
+# machine far steadier than wall time.  --wall for wall time instead.
+clock = time.process_time
+
+
 def best_of(repeats: int, func) -> float:
     times = []
     for _ in range(repeats):
-        began = time.perf_counter()
+        began = clock()
         func()
-        times.append(time.perf_counter() - began)
+        times.append(clock() - began)
     return min(times)
 
 
@@ -146,10 +165,10 @@ def prototype_step(pset, toolbox, population, sample: int | None) -> dict:
     def evaluate(individuals) -> float:
         todo = [ind for ind in individuals if not ind.fitness.valid]
         run = todo if sample is None else todo[:sample]
-        began = time.perf_counter()
+        began = clock()
         for ind in run:
             ind.fitness.values = prototype_fitness(ind, pset, pick_values)
-        took = time.perf_counter() - began
+        took = clock() - began
         for ind in todo[len(run) :]:
             ind.fitness.values = (1.0,)
         spent["measured"] += took
@@ -158,12 +177,12 @@ def prototype_step(pset, toolbox, population, sample: int | None) -> dict:
 
     for ind in population:
         del ind.fitness.values
-    began = time.perf_counter()
+    began = clock()
     population_evaluation = evaluate(population)
     # The pick survives; the rest are bred from the whole population.
     offspring = algorithms.varAnd(toolbox.select(population, len(population) - 1), toolbox, 0.5, 0.1)
     evaluate(offspring)
-    wall = time.perf_counter() - began
+    wall = clock() - began
     return {"step": wall - spent["measured"] + spent["scaled"], "population_evaluation": population_evaluation}
 
 
@@ -206,7 +225,10 @@ def human():
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: sampled prototype, fewer repeats")
+    parser.add_argument("--wall", action="store_true", help="time by the wall clock, not this process's CPU time")
     args = parser.parse_args()
+    global clock
+    clock = time.perf_counter if args.wall else time.process_time
     repeats = 2 if args.quick else 7
     growth = 3 if args.quick else 10
 
@@ -221,6 +243,7 @@ def main() -> int:
           f"{sum(len(i) for i in population) / len(population):.1f} (prototype)")  # fmt: skip
     if args.quick:
         print("(--quick: the prototype's evaluations are timed on 10 individuals and scaled)")
+    print(f"({'wall' if args.wall else 'CPU'} time; best of {repeats})")
     print(f"{'':28}{'prototype':>12}{'engine':>12}{'ratio':>10}")
     step_ratio = proto["step"] / ours["step"]
     eval_ratio = proto["population_evaluation"] / ours["evaluation"]
@@ -236,6 +259,13 @@ def main() -> int:
     guided_ratio = proto["step"] / guided_step
     print(f"{'guided step (human model)':28}{proto['step'] * 1e3:10.1f}ms{guided_step * 1e3:10.2f}ms"
           f"{guided_ratio:9.0f}x")  # fmt: skip
+
+    # The default as the API runs it: Params' defaults (guided, population 300).
+    default = evolved_state(300, growth, fitness="guided", model=mesh)
+    default_step = best_of(repeats, lambda: step(default, [default.shown_ids[1]], model=mesh))
+    default_ratio = proto["step"] / default_step
+    print(f"{'default step (guided, 300)':28}{proto['step'] * 1e3:10.1f}ms{default_step * 1e3:10.2f}ms"
+          f"{default_ratio:9.0f}x")  # fmt: skip
 
     big = evolved_state(10_000, 1 if args.quick else 3)
     big_times = engine_breakdown(big, 1 if args.quick else 3)
@@ -253,6 +283,8 @@ def main() -> int:
         failed.append(f"whole step {step_ratio:.0f}x < {STEP_RATIO_TARGET:.0f}x")
     if guided_ratio < GUIDED_RATIO_TARGET:
         failed.append(f"guided step {guided_ratio:.0f}x < {GUIDED_RATIO_TARGET:.0f}x")
+    if default_ratio < DEFAULT_RATIO_TARGET:
+        failed.append(f"default step {default_ratio:.0f}x < {DEFAULT_RATIO_TARGET:.0f}x")
     if eval_ratio < EVALUATION_RATIO_TARGET:
         failed.append(f"evaluation {eval_ratio:.0f}x < {EVALUATION_RATIO_TARGET:.0f}x")
     if big_times["step"] > BIG_STEP_TARGET:
