@@ -60,6 +60,15 @@ def individual_out(raw: dict, model_id: str | None, params: dict) -> IndividualO
                          glsl=glsl.three_snippet(genome), extent=extent)
 
 
+def shown_of(row: store.GenerationRecord) -> list[dict]:
+    """A stored generation's nine as individuals: stored whole, or (a generation
+    kept as a delta, storage/evolutions.py) read from its state by id."""
+    if all(isinstance(entry, dict) for entry in row.shown):
+        return row.shown
+    state = engine.State.from_json(row.state)
+    return [individual_json(state.individual(ident)) for ident in row.shown]
+
+
 def _utc(value):
     return value.replace(tzinfo=timezone.utc) if value.tzinfo is None else value
 
@@ -154,7 +163,7 @@ def add_seed(evolution_id: str, body: SeedIn):
 def generation(evolution_id: str, number: int):
     record = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, number)
-    shown = [individual_out(r, record.model_id, record.params) for r in row.shown]
+    shown = [individual_out(r, record.model_id, record.params) for r in shown_of(row)]
     return GenerationOut(evolution_id=evolution_id, number=number, shown=shown,
                          picks=row.picks, created_at=_utc(row.created_at))
 
@@ -164,6 +173,6 @@ def generation(evolution_id: str, number: int):
 def branch(evolution_id: str, body: BranchIn):
     source = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, body.generation)
-    record = store.create(database(), new_id(), source.params, source.model_id, row.number, row.shown, row.state,
+    record = store.create(database(), new_id(), source.params, source.model_id, row.number, shown_of(row), row.state,
                           branched_from=evolution_id)
     return evolution_out(record)

@@ -49,13 +49,16 @@ EARLIER_PICKS = 4
 class _Run:
     """One call's working set: generator, toolbox, forest, behaviours."""
 
-    def __init__(self, params: Params, forest: Forest, random_state: tuple | None, model: Any, strategy: Strategy):
+    def __init__(self, params: Params, forest: Forest, random_state: int | tuple | None, model: Any, strategy: Strategy):
         self.params = params
         self.strategy = strategy
         self.width = MODES[params.mode]
-        self.rng = random.Random(params.seed)
-        if random_state is not None:
-            self.rng.setstate(random_state)
+        if isinstance(random_state, int):
+            self.rng = random.Random(random_state)
+        else:
+            self.rng = random.Random(params.seed)
+            if random_state is not None:  # states stored before the seed chain: the whole generator
+                self.rng.setstate(random_state)
         self.toolbox = make_toolbox(params, self.rng, strategy)
         self.forest = forest
         self.converter = TreeConverter(forest)
@@ -355,8 +358,12 @@ def _state(
     members = [remap(member) for member in members]
     rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others))) for r in rounds]
     shown_ids = [ids[k] for k in showcase.chosen]
+    # The next call's generator is seeded from this one's: 8 bytes of state to
+    # store per generation, not the Mersenne Twister's 2.5 KB, and still one
+    # reproducible stream from the evolution's seed and its picks.
+    next_seed = run.rng.getrandbits(63)
     return State(
-        run.params, generation, forest, ids, members, shown_ids, run.rng.getstate(), next_id, pending, history,
+        run.params, generation, forest, ids, members, shown_ids, next_seed, next_id, pending, history,
         step_size, rounds,
     )  # fmt: skip
 

@@ -54,7 +54,9 @@ class State:
     ids: list[str]
     members: list[Member]
     shown_ids: list[str]
-    random_state: tuple
+    # The seed of the next call's generator (engine.py), or, in states stored
+    # before that, the whole ``random.Random`` state.
+    random_state: int | tuple
     next_id: int
     pending_seeds: list[str] = field(default_factory=list)
     history: list[dict] = field(default_factory=list)
@@ -87,7 +89,11 @@ class State:
     # --- JSON -------------------------------------------------------------------
 
     def to_json(self) -> dict:
-        version, internal, gauss = self.random_state
+        if isinstance(self.random_state, int):
+            generator = {"seed": self.random_state}
+        else:
+            version, internal, gauss = self.random_state
+            generator = {"version": version, "internal": list(internal), "gauss": gauss}
         return {
             "format": FORMAT,
             "params": self.params.to_json(),
@@ -97,7 +103,7 @@ class State:
             "shown": list(self.shown_ids),
             "pending_seeds": list(self.pending_seeds),
             "next_id": self.next_id,
-            "random": {"version": version, "internal": list(internal), "gauss": gauss},
+            "random": generator,
             "history": [dict(entry) for entry in self.history],
             "guidance": {
                 "step_size": self.step_size,
@@ -143,8 +149,13 @@ class State:
         if not known.issuperset(shown) or not known.issuperset(pending):
             raise InvalidState("shown or pending ids are not in the population")
         generator = raw["random"]
-        random_state = (int(generator["version"]), tuple(int(v) for v in generator["internal"]), generator["gauss"])
-        random.Random().setstate(random_state)  # raises on a malformed state
+        if set(generator) == {"seed"}:
+            random_state = generator["seed"]
+            if type(random_state) is not int or not 0 <= random_state < 2**63:
+                raise InvalidState("random seed must be an integer in [0, 2**63)")
+        else:
+            random_state = (int(generator["version"]), tuple(int(v) for v in generator["internal"]), generator["gauss"])
+            random.Random().setstate(random_state)  # raises on a malformed state
         generation = raw["generation"]
         next_id = raw["next_id"]
         if type(generation) is not int or type(next_id) is not int or generation < 0:

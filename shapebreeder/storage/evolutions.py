@@ -1,6 +1,10 @@
 """Evolutions and their generations: read and write engine state, never lose a step.
 
-The engine state travels as JSON, compressed.  A step reads the evolution at some
+The engine state travels as JSON, compressed.  The current generation is stored
+whole; when a step moves on, the generation before becomes a delta from the new
+one (history.py), and its ``shown`` only the ids (the genomes are in its state),
+except every FULL_EVERY generations, so that reading an old generation decodes
+a bounded chain.  A step reads the evolution at some
 version, computes outside any lock, and writes back only if the version is still the
 same (optimistic locking): of two concurrent steps one succeeds and one gets
 Conflict, and no generation is lost or duplicated.
@@ -16,9 +20,14 @@ from datetime import datetime
 from sqlalchemy import and_, bindparam, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
+from . import history
 from .db import Database
 from .errors import Conflict, NotFound
 from .tables import Evolution, Generation, utcnow
+
+# Generations that stay whole: the last before each multiple of FULL_EVERY.  Reading
+# a generation decodes at most this many deltas (a few milliseconds each).
+FULL_EVERY = 32
 
 
 def pack(state: dict) -> bytes:
@@ -45,6 +54,9 @@ class EvolutionRecord:
 
 @dataclass(frozen=True)
 class GenerationRecord:
+    """``shown`` holds the nine as stored: whole individuals, or (for a generation
+    stored as a delta) only their ids, whose genomes are in ``state``."""
+
     evolution_id: str
     number: int
     shown: list
@@ -104,6 +116,14 @@ def load(database: Database, evolution_id: str) -> EvolutionRecord:
         )
 
 
+_CHAIN = (
+    select(_GENERATIONS.c.number, _GENERATIONS.c.state, _GENERATIONS.c.state_base)
+    .where(_GENERATIONS.c.evolution_id == bindparam("e"), _GENERATIONS.c.number > bindparam("n"))
+    .order_by(_GENERATIONS.c.number)
+    .limit(bindparam("limit"))
+)
+
+
 def load_generation(database: Database, evolution_id: str, number: int) -> GenerationRecord:
     with database.session() as session:
         if session.get(Evolution, evolution_id) is None:
@@ -111,7 +131,30 @@ def load_generation(database: Database, evolution_id: str, number: int) -> Gener
         row = session.get(Generation, (evolution_id, number))
         if row is None:
             raise NotFound("generation", number)
-        return GenerationRecord(evolution_id, number, row.shown, row.picks, row.created_at, unpack(row.state))
+        state = _state_of(session.connection(), evolution_id, number, row.state, row.state_base)
+        return GenerationRecord(evolution_id, number, row.shown, row.picks, row.created_at, state)
+
+
+def _state_of(connection, evolution_id: str, number: int, blob: bytes, base: int | None) -> dict:
+    """A generation's whole state: its own, or its delta applied down the chain of
+    later generations to the first stored whole."""
+    deltas = [blob]
+    rows: dict[int, tuple[bytes, int | None]] = {}
+    after = number
+    while base is not None:
+        if base not in rows:
+            found = connection.execute(_CHAIN, {"e": evolution_id, "n": after, "limit": FULL_EVERY + 1}).all()
+            if not found:
+                raise NotFound("generation", base)
+            rows.update((r.number, (r.state, r.state_base)) for r in found)
+            after = found[-1].number
+            continue
+        blob, base = rows.pop(base)
+        deltas.append(blob)
+    state = unpack(deltas.pop())
+    while deltas:
+        state = history.decode(deltas.pop(), state)
+    return state
 
 
 # Statements with bound parameters, built once: values passed as parameters are not
@@ -126,7 +169,17 @@ _SET_PICKS = (
     .where(Generation.evolution_id == bindparam("e"), Generation.number == bindparam("n"))
     .values(picks=bindparam("picks", type_=Generation.__table__.c.picks.type))
 )
+_AS_DELTA = (
+    update(Generation.__table__)
+    .where(Generation.evolution_id == bindparam("e"), Generation.number == bindparam("n"))
+    .values(state=bindparam("state"), state_base=bindparam("base"),
+            shown=bindparam("shown", type_=Generation.__table__.c.shown.type))
+)
 _ADD_GENERATION = insert(Generation.__table__)
+
+
+def _ids(shown: list) -> list:
+    return [entry["id"] if isinstance(entry, dict) else entry for entry in shown]
 
 
 def _bump(session, evolution_id: str, expected_version: int, generation: int, now=None) -> int:
@@ -154,11 +207,18 @@ def advance(
     evolution), so a generation once acknowledged never changes.
     """
     now = utcnow()
+    # Outside the transaction: the write lock is held for the writes only.
+    delta = None
+    if record.generation // FULL_EVERY == generation // FULL_EVERY:
+        delta = history.encode(record.state, state)
     try:
         with database.session(write=True) as session:
             version = _bump(session, record.id, record.version, generation, now)
             connection = session.connection()
             connection.execute(_SET_PICKS, {"e": record.id, "n": record.generation, "picks": picks})
+            if delta is not None:
+                connection.execute(_AS_DELTA, {"e": record.id, "n": record.generation, "state": delta,
+                                               "base": generation, "shown": _ids(record.shown)})
             connection.execute(
                 _ADD_GENERATION,
                 {"evolution_id": record.id, "number": generation, "shown": shown, "picks": [],
@@ -172,12 +232,27 @@ def advance(
 def replace_current(
     database: Database, evolution_id: str, expected_version: int, generation: int, shown: list, state: dict
 ) -> int:
-    """Replace the current generation's state (e.g. after seeding); return the new version."""
+    """Replace the current generation's state (e.g. after seeding); return the new version.
+
+    The generation before, stored as a delta from the state replaced, becomes one
+    from the new state."""
     with database.session(write=True) as session:
         version = _bump(session, evolution_id, expected_version, generation)
         row = session.get(Generation, (evolution_id, generation))
         if row is None:
             raise NotFound("generation", generation)
+        child = session.execute(
+            select(Generation).where(Generation.evolution_id == evolution_id, Generation.state_base == generation)
+        ).scalars().first()
+        if child is not None:
+            earlier = history.decode(child.state, _state_of(session.connection(), evolution_id, generation,
+                                                            row.state, row.state_base))
+            delta = history.encode(earlier, state)
+            if delta is None:
+                child.state, child.state_base = pack(earlier), None
+            else:
+                child.state = delta
         row.shown = shown
         row.state = pack(state)
+        row.state_base = None
     return version

@@ -52,7 +52,10 @@ class Generation(Base):
     number: Mapped[int] = mapped_column(Integer, primary_key=True)
     shown: Mapped[list] = mapped_column(JSON, nullable=False)
     picks: Mapped[list] = mapped_column(JSON, nullable=False, default=list)
-    state: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)  # zlib-compressed JSON
+    # zlib-compressed JSON when state_base is NULL; else a delta from generation
+    # state_base's state (storage/history.py).  ``shown`` then holds only the ids.
+    state: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)
+    state_base: Mapped[int | None] = mapped_column(Integer, nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, nullable=False)
 
 
