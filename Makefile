@@ -29,6 +29,7 @@ build: install
 test: build
 	cd web && npm run typecheck && npm test
 	SHAPEBREEDER_TEST_POSTGRES_URL=$${SHAPEBREEDER_TEST_POSTGRES_URL:-$$(scripts/postgres-for-tests 2>/dev/null)} \
+	SHAPEBREEDER_TEST_REDIS_URL=$${SHAPEBREEDER_TEST_REDIS_URL:-$$(scripts/redis-for-tests 2>/dev/null)} \
 		$(BIN)/pytest -q
 
 bench: install

@@ -16,7 +16,9 @@ Settings (app config, defaulting to environment variables):
 
 from __future__ import annotations
 
+import logging
 import os
+import sys
 
 from flask import Flask, request
 from flask_limiter import Limiter
@@ -89,6 +91,32 @@ def register_security(app: Flask) -> None:
         return response
 
 
+class _StoreDown(logging.Filter):
+    """flask-limiter logs a swallowed store error as an error with its traceback,
+    on every write while the store is down: say it in one line, as a warning."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.exc_info and record.exc_info[1] is not None:
+            error = record.exc_info[1]
+            record.msg = "rate limit store unreachable, request let through uncounted: %s: %s"
+            record.args = (type(error).__name__, str(error)[:200])
+            record.exc_info, record.exc_text = None, None
+            record.levelno, record.levelname = logging.WARNING, "WARNING"
+        return True
+
+
+def _log_limiter_to_stderr() -> None:
+    # flask-limiter's logger has only a NullHandler: without this a store going
+    # away would fail open silently.  stderr is the server's log under gunicorn.
+    logger = logging.getLogger("flask-limiter")
+    if not any(getattr(h, "_shapebreeder", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler._shapebreeder = True  # type: ignore[attr-defined]
+        handler.setFormatter(logging.Formatter("[%(asctime)s] [%(process)d] [%(levelname)s] %(name)s: %(message)s"))
+        handler.addFilter(_StoreDown())
+        logger.addHandler(handler)
+
+
 def _register_rate_limit(app: Flask) -> None:
     rate = str(app.config["RATE_LIMIT"] or "off").strip()
     enabled = rate.lower() not in ("off", "none", "0", "")
@@ -103,4 +131,5 @@ def _register_rate_limit(app: Flask) -> None:
         swallow_errors=True,
         enabled=enabled,
     )
+    _log_limiter_to_stderr()
     app.extensions["shapebreeder.limiter"] = limiter
