@@ -11,6 +11,14 @@ SHAPEBREEDER_TEST_POSTGRES_URL; the database is emptied), on PostgreSQL.
 Loopback only; bounded by --seconds and a cap on requests per user.
 
     .venv/bin/python bench/load.py [--quick] [--users 20] [--seconds 60] [--postgres URL | --no-postgres]
+
+People per core (``--people 10,20,40``): one gunicorn worker, and that many simulated
+people, each with an evolution of the default parameters, pressing Next (one pick)
+5 s after the last nine arrived, for --seconds at each count.  Prints, per count, the
+Next p50 and p99, the worker's CPU time per Next and the share of a core it used, and
+the largest count served with p99 < 1 s.  On a machine shared with other work the
+worker may get less than a core: the CPU per Next gives the count a whole core serves
+(5 s / CPU per Next, at full use).
 """
 
 from __future__ import annotations
@@ -186,6 +194,97 @@ def run(label: str, url: str, users: int, seconds: float, folder: Path) -> bool:
     return errors == 0 and not lost_saves and len(found) == len(acknowledged) and not behind and integrity == "ok"
 
 
+THINK = 5.0  # seconds between one nine arriving and the next Next
+P99_TARGET = 1.0
+
+
+class Person(threading.Thread):
+    """One person pressing Next every THINK seconds on one default evolution."""
+
+    def __init__(self, number: int, port: int, start_at: float, deadline: float, results: "Results"):
+        super().__init__(daemon=True)
+        self.rng = random.Random(number)
+        self.port, self.start_at, self.deadline, self.results = port, start_at, deadline, results
+        self.number = number
+
+    def run(self) -> None:
+        user = User(self.number, self.port, self.deadline, self.results)
+        evolution = user.call("POST /evolutions", "POST", "/api/evolutions", {"params": {"seed": self.number}})
+        time.sleep(max(0.0, self.start_at - time.monotonic()))
+        while evolution is not None and time.monotonic() < self.deadline:
+            pick = self.rng.choice(evolution["shown"])["id"]
+            # A new connection per Next, as a browser after 5 s idle (gunicorn keeps
+            # an idle connection 2 s).
+            user.connection.close()
+            user.connection = http.client.HTTPConnection("127.0.0.1", self.port, timeout=120)
+            began = time.monotonic()
+            stepped = user.call("Next", "POST", f"/api/evolutions/{evolution['id']}/steps", {"picks": [pick]})
+            if stepped is not None:
+                evolution = stepped
+                if began >= self.start_at:
+                    self.results.stepped(evolution["id"], evolution["generation"])
+            time.sleep(THINK)
+        user.connection.close()
+
+
+def _worker_cpu(master: int) -> float:
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    with open(f"/proc/{master}/task/{master}/children") as handle:
+        for pid in handle.read().split():
+            with open(f"/proc/{pid}/stat") as stat:
+                fields = stat.read().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
+def people_per_core(label: str, url: str, counts: list[int], seconds: float, folder: Path) -> int:
+    """The largest count of people one worker serves with Next p99 < 1 s (0 if none)."""
+    print(f"\n== {label}: people pressing Next every {THINK:.0f} s, one gunicorn worker, {seconds:.0f} s per count")
+    print(f"{'people':>7}{'Nexts':>7}{'p50 ms':>9}{'p99 ms':>9}{'CPU ms/Next':>13}{'core used':>11}{'errors':>8}")
+    best = 0
+    per_next = []
+    for count in counts:
+        if url.startswith("postgresql"):
+            reset_postgres(url)
+        server = Server(url if not url.startswith("sqlite") else f"sqlite:///{folder}/people-{count}.sqlite3",
+                        folder / f"{label}-people-{count}.log", workers=1)
+        results = Results()
+        try:
+            # Evolutions are made first; the measured window starts once they are.
+            start_at = time.monotonic() + 2.0 + 0.5 * count
+            deadline = start_at + seconds
+            people = [Person(n, server.port, start_at + THINK * n / count, deadline, results) for n in range(count)]
+            for person in people:
+                person.start()
+            time.sleep(max(0.0, start_at - time.monotonic()))
+            cpu_before, wall_before = _worker_cpu(server.process.pid), time.monotonic()
+            for person in people:
+                person.join(timeout=seconds + 0.5 * count + 120)
+            cpu, wall = _worker_cpu(server.process.pid) - cpu_before, time.monotonic() - wall_before
+        finally:
+            server.stop()
+        measured = results.times.get("Next", [])
+        errors = sum(len(v) for v in results.errors.values())
+        nexts = len(measured)
+        if not nexts:
+            print(f"{count:7}{0:7}  (no Next answered)")
+            continue
+        p50, p99 = statistics.median(measured), percentile(measured, 0.99)
+        cpu_per_next = cpu / nexts
+        per_next.append(cpu_per_next)
+        print(f"{count:7}{nexts:7}{p50:9.0f}{p99:9.0f}{cpu_per_next * 1e3:13.0f}{cpu / wall:10.0%}{errors:8}")
+        for kind, messages in results.errors.items():
+            print(f"  errors on {kind}: {len(messages)}, e.g. {messages[0]}")
+        if p99 < P99_TARGET * 1000 and errors == 0:
+            best = count
+    if per_next:
+        cpu_per_next = statistics.median(per_next)
+        print(f"largest count with p99 < {P99_TARGET:.0f} s: {best}; CPU per Next {cpu_per_next * 1e3:.0f} ms, "
+              f"so a whole core at full use serves {THINK / cpu_per_next:.0f} people")
+    return best
+
+
 def reset_postgres(url: str) -> None:
     engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
     with engine.connect() as connection:
@@ -202,7 +301,15 @@ def main() -> int:
     parser.add_argument("--postgres", default=os.environ.get("SHAPEBREEDER_TEST_POSTGRES_URL", ""),
                         help="a scratch PostgreSQL database (it is emptied)")
     parser.add_argument("--no-postgres", action="store_true")
+    parser.add_argument("--people", help="people per core: comma-separated counts of people, e.g. 10,20,40")
     args = parser.parse_args()
+    if args.people:
+        counts = [int(c) for c in args.people.split(",")]
+        with tempfile.TemporaryDirectory() as folder:
+            people_per_core("SQLite", "sqlite", counts, args.seconds, Path(folder))
+            if args.postgres and not args.no_postgres:
+                people_per_core("PostgreSQL", args.postgres, counts, args.seconds, Path(folder))
+        return 0
     users, seconds = (5, 10.0) if args.quick else (args.users, args.seconds)
     ok = True
     with tempfile.TemporaryDirectory() as folder:
