@@ -6,7 +6,7 @@ PORT ?= 8000
 HOST ?= 127.0.0.1
 DATABASE ?=
 
-.PHONY: run test install build test-python test-web bench clean
+.PHONY: run test test-blender install build test-python test-web bench clean
 
 run: build
 	$(BIN)/shapebreeder serve --host $(HOST) --port $(PORT) $(if $(DATABASE),--database $(DATABASE))
@@ -31,6 +31,10 @@ test: build
 	SHAPEBREEDER_TEST_POSTGRES_URL=$${SHAPEBREEDER_TEST_POSTGRES_URL:-$$(scripts/postgres-for-tests 2>/dev/null)} \
 	SHAPEBREEDER_TEST_REDIS_URL=$${SHAPEBREEDER_TEST_REDIS_URL:-$$(scripts/redis-for-tests 2>/dev/null)} \
 		$(BIN)/pytest -q
+
+# Blender's import of the animated GLB alone (about 6 s; `make test` runs it too).
+test-blender: install
+	$(BIN)/pytest -q tests/blender
 
 bench: install
 	for script in bench/*.py; do $(BIN)/python $$script --quick || exit 1; done
