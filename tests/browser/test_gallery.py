@@ -311,32 +311,36 @@ def test_download_load_perturbation_and_start_from_this(watched: Watched, live_s
 # --- export ----------------------------------------------------------------------------
 
 
-def test_export_shader_needs_a_save_then_gives_three_glsl_and_godot(watched: Watched, live_server, tmp_path):
+def test_export_shader_of_an_unsaved_shape_in_every_language(watched: Watched, live_server, tmp_path):
     page = start(watched, live_server)
     page.keyboard.press("4")
     page.keyboard.press("e")
     dialog = page.get_by_role("dialog", name="Export")
     dialog.wait_for()
-    assert "save this shape to the gallery first" in dialog.text_content()
-    dialog.get_by_role("button", name="Save first…").click()
-    save = page.get_by_role("dialog", name="Save to the gallery")
-    save.wait_for()
-    save.get_by_label("Name").fill("exported")
-    save.get_by_role("button", name="Save", exact=True).click()
-    dialog.wait_for()
+    # Not saved: exported from its genome all the same (POST /api/shaders).
+    assert "not saved" in dialog.text_content()
     code = dialog.locator(".export-code code")
     page.wait_for_function("() => document.querySelector('.export-code code').textContent.includes('sb_displacement')")
     assert "onBeforeCompile" in code.text_content()
-    expected = {"GLSL ES 3.00": ("#version 300 es", "perturbation.vert"), "Godot 4": ("shader_type spatial", "perturbation.gdshader")}
+    expected = {"GLSL ES 3.00": ("#version 300 es", "perturbation.vert"), "Godot 4": ("shader_type spatial", "perturbation.gdshader"),
+                "Unity": ("ShapebreederPerturbation_float", "ShapebreederPerturbation.hlsl"),
+                "Unreal": ("TransformLocalVectorToWorld", "perturbation-unreal-custom-node.hlsl")}
     for tab, (marker, filename) in expected.items():
         dialog.get_by_role("tab", name=tab).click()
         page.wait_for_function("m => document.querySelector('.export-code code').textContent.includes(m)", arg=marker)
         with page.expect_download() as info:
-            dialog.get_by_role("button", name="Download the shader file").click()
+            dialog.get_by_role("button", name=f"Download {filename}").click()
         assert info.value.suggested_filename == filename
         saved = tmp_path / filename
         info.value.save_as(saved)
         assert saved.read_text() == code.text_content()
+    # Saved, the same dialog exports the gallery's copy.
+    page.keyboard.press("Escape")
+    save_picked(page, "exported")
+    page.keyboard.press("e")
+    dialog.wait_for()
+    assert "exported" in dialog.locator(".export-subject").text_content() and "not saved" not in dialog.text_content()
+    page.wait_for_function("() => document.querySelector('.export-code code').textContent.includes('sb_displacement')")
     no_errors(watched)
 
 
@@ -376,8 +380,9 @@ def test_download_mesh_opens_in_gltfloader_and_trimesh(watched: Watched, live_se
     page.wait_for_function("() => window.__shapebreederCollection.model()?.id === 'human'", timeout=READY_TIMEOUT_MS)
     page.keyboard.press("e")
     dialog.wait_for()
+    dialog.get_by_role("button", name="Make .obj").click()
     with page.expect_download() as info:
-        dialog.get_by_role("button", name="Download the mesh as OBJ").click()
+        dialog.locator("button[data-format='obj']", has_text="Save").click()
     obj = trimesh.load(io.BytesIO(info.value.path().read_bytes()), file_type="obj", force="mesh", process=False)
     assert len(obj.faces) == 27036
     no_errors(watched)

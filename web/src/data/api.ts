@@ -118,7 +118,7 @@ export interface PerturbationPage extends Page<Perturbation> {
   total_is_exact?: boolean;
 }
 
-export type ShaderTarget = 'three' | 'glsl' | 'godot';
+export type ShaderTarget = 'three' | 'glsl' | 'godot' | 'unity' | 'unreal';
 
 export interface ShaderCode {
   target: ShaderTarget;
@@ -136,12 +136,27 @@ export interface Expression {
 /** What goes into an evolution's population: a saved perturbation or a bare genome. */
 export type Seed = { perturbation_id: number } | { genome: Genome };
 
+export type BakeFormat = 'glb' | 'obj' | 'json' | 'stl' | '3mf' | 'glb-animation';
+
 export interface BakeOptions {
   model?: string | null;
   t?: number;
   amplitude?: number;
-  format?: 'glb' | 'obj' | 'json';
+  format?: BakeFormat;
+  /** glb-animation: frames of the loop (the server picks by the model's size when missing). */
+  frames?: number;
 }
+
+/** A baked file and what the server said about it (X-Shapebreeder-* headers, e.g. Folded-Faces). */
+export interface BakedFile {
+  blob: Blob;
+  facts: Record<string, string>;
+}
+
+/** A saved perturbation by id, or a genome not saved. */
+export type ExportSource = { id: number } | { genome: Genome };
+
+const FACT_PREFIX = 'x-shapebreeder-';
 
 /** An RFC 9457 problem, as the server sends for every error. */
 export interface Problem {
@@ -241,6 +256,31 @@ export class ApiClient {
 
   perturbationShader(id: number, target: ShaderTarget): Promise<ShaderCode> {
     return this.request('GET', `${perturbationPath(id)}/shader${query({ target })}`);
+  }
+
+  /** Shader code of a saved perturbation or an unsaved genome; `model` is for unity and unreal. */
+  shader(source: ExportSource, target: ShaderTarget, model?: string | null): Promise<ShaderCode> {
+    if ('id' in source) return this.request('GET', `${perturbationPath(source.id)}/shader${query({ target, model })}`);
+    return this.request('POST', '/api/shaders', { genome: source.genome, target, ...(model ? { model } : {}) });
+  }
+
+  /** A file of a saved perturbation or an unsaved genome: one frame, or one loop (glb-animation). */
+  async bakeFile(source: ExportSource, options: BakeOptions): Promise<BakedFile> {
+    let response: Response;
+    if ('genome' in source) {
+      const body = Object.fromEntries(Object.entries({ genome: source.genome, ...options }).filter(([, v]) => v !== null && v !== undefined));
+      response = await this.send('POST', '/api/bakes', body);
+    } else if (options.format === 'glb-animation') {
+      const { model, amplitude, frames } = options;
+      response = await this.send('GET', `${perturbationPath(source.id)}/animation${query({ model, amplitude, frames })}`);
+    } else {
+      response = await this.send('GET', `${perturbationPath(source.id)}/bake${query({ ...options })}`);
+    }
+    const facts: Record<string, string> = {};
+    response.headers.forEach((value, name) => {
+      if (name.toLowerCase().startsWith(FACT_PREFIX)) facts[name.slice(FACT_PREFIX.length).toLowerCase()] = value;
+    });
+    return { blob: await response.blob(), facts };
   }
 
   /** The perturbation baked onto a model at time t, as a file (GLB by default). */

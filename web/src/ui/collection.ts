@@ -9,15 +9,17 @@
 import './collection.css';
 import { PerspectiveCamera } from 'three';
 import { ApiError } from '../data/api';
-import type { ApiClient, Evolution, Genome, Individual, Perturbation } from '../data/api';
+import type { ApiClient, Evolution, ExportSource, Genome, Individual, Perturbation } from '../data/api';
 import type { Breeding } from '../data/breeding';
 import type { Grid } from '../rendering/grid';
 import { ModelStage } from '../rendering/modelStage';
+import { GIF_DEFAULTS, WEBM_DEFAULTS, recordGif, recordWebm } from '../rendering/loopRecorder';
+import type { RecordOptions } from '../rendering/loopRecorder';
 import { OffscreenView } from '../rendering/offscreen';
 import { Ownership, genomeAs, genomeKey } from '../data/ownership';
 import { button, download, fileInput, fileStem } from './dom';
 import { EXPORT_KEYS, ExportDialog } from './exportDialog';
-import type { ExportSubject } from './exportDialog';
+import type { ExportSubject, FileFormat, PreparedFile } from './exportDialog';
 import { GALLERY_KEYS, Gallery } from './gallery';
 import type { HelpSection } from './help';
 import { ModelChoice } from './modelChoice';
@@ -60,6 +62,8 @@ export interface CollectionHost {
 /** What browser tests read (window.__shapebreederCollection). */
 export interface CollectionHooks {
   model(): { kind: string; name: string; vertices: number; id: string | null } | null;
+  /** Record loops with these fps and size (browser tests draw few frames on a software GPU). */
+  setRecording(options: Partial<RecordOptions>): void;
 }
 
 declare global {
@@ -88,6 +92,8 @@ export class Collection {
   private readonly perturbationNames = new Map<number, string>();
   private readonly glslCache = new Map<number, Promise<string>>();
   private readonly hooks: CollectionHooks;
+  /** Browser tests record few frames: fps and size over the defaults. */
+  private recordingOverride: Partial<RecordOptions> = {};
 
   constructor(private readonly host: CollectionHost) {
     const { api, grid } = host;
@@ -128,17 +134,13 @@ export class Collection {
       downloadMesh: (item, format) => this.downloadMesh(item.id, format),
       whyNoMesh: () => this.whyNoMesh(),
       download: (item) => this.downloadPerturbation(item),
-      exportShader: (item) => this.exportDialog.open({ id: item.id, name: item.name, text: item.text }),
+      exportShader: (item) => this.exportDialog.open({ id: item.id, genome: item.genome, name: item.name, text: item.text }),
       loadPerturbation: () => this.perturbationInput.click(),
     });
     this.exportDialog = new ExportDialog({
-      shader: (id, target) => api.perturbationShader(id, target),
-      downloadMesh: (id, format) => this.downloadMesh(id, format),
-      whyNoMesh: () => this.whyNoMesh(),
-      saveFirst: () => {
-        this.exportDialog.close();
-        this.openSave((saved) => this.exportDialog.open({ id: saved.id, name: saved.name, text: saved.text }));
-      },
+      shader: (subject, target) => api.shader(exportSource(subject), target, this.modelChoice.serverModelId()),
+      makeFile: (subject, format, progress) => this.makeFile(subject, format, progress),
+      whyNoFile: (format) => this.whyNoFile(format),
     });
     this.perturbationInput = fileInput('.json,application/json', 'Perturbation file', (file) => void this.loadPerturbation(file));
     this.perturbationInput.id = 'perturbation-file';
@@ -161,6 +163,7 @@ export class Collection {
         const source = model.source;
         return { kind: source.kind, name: source.name, vertices: model.vertices, id: 'id' in source ? source.id : null };
       },
+      setRecording: (options) => (this.recordingOverride = options),
     };
     window.__shapebreederCollection = this.hooks;
   }
@@ -220,7 +223,7 @@ export class Collection {
     this.buttons.save.disabled = why !== null || busy;
     this.buttons.save.title = why ?? 'Save the picked shape to the public gallery (K)';
     this.buttons.export.disabled = why !== null || busy;
-    this.buttons.export.title = why ?? 'Its shader (three.js, GLSL, Godot) and its mesh (GLB, OBJ) (E; X downloads the GLB)';
+    this.buttons.export.title = why ?? 'Its shader (three.js, GLSL, Godot, Unity, Unreal), its mesh, one loop as animated GLB or video, and files to 3D print (E; X downloads the GLB)';
   }
 
   // --- save and export -------------------------------------------------------------
@@ -292,16 +295,77 @@ export class Collection {
   private exportSubject(individual: Individual): ExportSubject {
     const id = this.ownership.savedAs(individual.genome);
     const name = id === null ? 'The picked shape' : (this.perturbationNames.get(id) ?? `Perturbation #${id}`);
-    return { id, name, text: individual.text };
+    return { id, genome: individual.genome, name, text: individual.text };
+  }
+
+  private whyNoFile(format: FileFormat): string | null {
+    if (format === 'webm') return typeof VideoEncoder === 'undefined' ? 'This browser cannot encode video (no WebCodecs).' : null;
+    if (format === 'gif') return null;
+    return this.whyNoMesh();
+  }
+
+  private async makeFile(subject: ExportSubject, format: FileFormat, progress: (text: string) => void): Promise<PreparedFile> {
+    const stem = fileStem(subject.id === null ? 'perturbation' : (this.perturbationNames.get(subject.id) ?? `perturbation-${subject.id}`));
+    if (format === 'webm' || format === 'gif') {
+      const blob = await this.recordLoop(format, progress);
+      const view = this.host.grid.soloCell === null ? 'grid' : 'solo';
+      return { blob, filename: `${stem}-${view}-loop.${format}`, notes: [`one loop (20 s), ${view}`], warning: null };
+    }
+    const source = this.models.current?.source;
+    const why = this.whyNoMesh();
+    if (why !== null || source?.kind !== 'server') throw new Error(why ?? 'No server model is on show.');
+    const t = Math.round(this.host.time() * 1000) / 1000;
+    progress(format === 'glb-animation' ? 'Baking one loop…' : 'Baking…');
+    const { blob, facts } = await this.host.api.bakeFile(exportSource(subject), { model: source.id, t, amplitude: this.host.amplitude(), format });
+    const model = fileStem(source.id);
+    if (format === 'glb-animation') {
+      const targets = facts['targets'] ?? '?';
+      const notes = [`one loop, ${facts['frames'] ?? '?'} frames in ${targets} morph target${targets === '1' ? '' : 's'}`];
+      return { blob, filename: `${stem}-${model}-loop.glb`, notes, warning: null };
+    }
+    const notes: string[] = [`t = ${t}`];
+    let warning: string | null = null;
+    if (format === 'stl' || format === '3mf') {
+      notes.push('millimetres, Z up');
+      const folded = Number(facts['folded-faces'] ?? '0');
+      const problems: string[] = [];
+      if (folded > 0) {
+        problems.push(`${folded.toLocaleString()} ${folded === 1 ? 'face folds' : 'faces fold'} through the surface at this time (turned against the rest pose): the print may fail or come out wrong. Try another time or a smaller amplitude.`);
+      }
+      if (facts['watertight'] === 'false') problems.push('The model is not closed (it has holes): a slicer has to repair it first.');
+      warning = problems.length > 0 ? problems.join(' ') : null;
+      if (folded === 0) notes.push('no folded faces');
+    }
+    return { blob, filename: `${stem}-${model}-t${t}.${format}`, notes, warning };
+  }
+
+  /** One loop of the grid (or the solo cell) drawn at fixed times, then the clock's time again. */
+  private async recordLoop(format: 'webm' | 'gif', progress: (text: string) => void): Promise<Blob> {
+    const { grid } = this.host;
+    const source = {
+      canvas: grid.canvas,
+      render: (t: number) => {
+        grid.uniforms.sbTime.value = t;
+        grid.render();
+      },
+    };
+    const options = { ...(format === 'webm' ? WEBM_DEFAULTS : GIF_DEFAULTS), ...this.recordingOverride,
+      progress: (done: number, total: number) => progress(`Recording frame ${done} of ${total}…`) }; // prettier-ignore
+    try {
+      return await (format === 'webm' ? recordWebm(source, options) : recordGif(source, options));
+    } finally {
+      grid.uniforms.sbTime.value = this.host.time();
+      this.host.redraw();
+    }
   }
 
   private async downloadPickedMesh(): Promise<void> {
     const individual = this.picked();
     if (individual === null) return this.openExport();
     const subject = this.exportSubject(individual);
-    if (subject.id === null || this.whyNoMesh() !== null) return this.exportDialog.open(subject);
+    if (this.whyNoMesh() !== null) return this.exportDialog.open(subject);
     this.host.status.info('Baking the mesh…');
-    const problem = await this.downloadMesh(subject.id, 'glb');
+    const problem = await this.downloadMesh(subject.id === null ? { genome: subject.genome } : subject.id, 'glb');
     if (problem === null) this.host.status.info('Downloaded the mesh (GLB).', { fadeAfterMs: NOTICE_MS });
     else this.host.status.error(problem);
   }
@@ -315,14 +379,17 @@ export class Collection {
     return null;
   }
 
-  private async downloadMesh(id: number, format: 'glb' | 'obj'): Promise<string | null> {
+  /** A saved perturbation (by id) or an unsaved genome, baked now and downloaded. */
+  private async downloadMesh(what: number | { genome: Genome }, format: 'glb' | 'obj'): Promise<string | null> {
     const why = this.whyNoMesh();
     const source = this.models.current?.source;
     if (why !== null || source?.kind !== 'server') return why;
     const t = Math.round(this.host.time() * 1000) / 1000;
+    const name = typeof what === 'number' ? (this.perturbationNames.get(what) ?? `perturbation-${what}`) : 'perturbation';
     try {
-      const blob = await this.host.api.bakePerturbation(id, { model: source.id, t, amplitude: this.host.amplitude(), format });
-      download(blob, `${fileStem(this.perturbationNames.get(id) ?? `perturbation-${id}`)}-${fileStem(source.id)}-t${t}.${format}`);
+      const options = { model: source.id, t, amplitude: this.host.amplitude(), format };
+      const { blob } = await this.host.api.bakeFile(typeof what === 'number' ? { id: what } : what, options);
+      download(blob, `${fileStem(name)}-${fileStem(source.id)}-t${t}.${format}`);
       return null;
     } catch (error) {
       return `The mesh could not be baked: ${messageOf(error)}`;
@@ -459,4 +526,8 @@ export function perturbationFromJson(source: string): PerturbationFile {
 
 function messageOf(error: unknown): string {
   return error instanceof Error ? error.message : String(error);
+}
+
+function exportSource(subject: ExportSubject): ExportSource {
+  return subject.id === null ? { genome: subject.genome } : { id: subject.id };
 }

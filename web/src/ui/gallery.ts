@@ -303,7 +303,7 @@ class Detail {
         button('Download', () => actions.download(item), {
           attrs: { title: 'Save its genome as a .json file; Load perturbation takes it back (D)', 'aria-keyshortcuts': 'D' },
         }),
-        button('Export shader…', () => actions.exportShader(item), { attrs: { title: 'three.js, GLSL ES 3.00 and Godot 4 code (E)', 'aria-keyshortcuts': 'E' } }),
+        button('Export shader…', () => actions.exportShader(item), { attrs: { title: 'Shader code, animated GLB, video and print files (E)', 'aria-keyshortcuts': 'E' } }),
         mesh('glb'),
         mesh('obj'),
         remove,
