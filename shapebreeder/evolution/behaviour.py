@@ -11,7 +11,6 @@ outlives the request: the server keeps no state between requests.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -93,6 +92,8 @@ class Behaviours:
                     value = variables[key[0]]
                 elif len(key) == 2:
                     value = functions[key[0]](values[key[1]])
+                elif len(key) == 3:
+                    value = functions[key[0]](values[key[1]], values[key[2]])
                 else:
                     value = functions[key[0]](*(values[c] for c in key[1:]))
                 values[ident] = value
@@ -107,29 +108,6 @@ class Behaviours:
             self._bytes = 0
 
     # --- individuals -------------------------------------------------------------
-
-    def _clamped(self, member: Member) -> tuple[list[np.ndarray], bool, float]:
-        """Clamped component values of ``member`` in their own (small) broadcast
-        shapes, whether all were finite, and the largest |displacement|.
-
-        The clamp is elementwise, so it is applied before spreading a value over
-        every point: a tree that depends on x alone is clamped as ten numbers.
-        """
-        self._ensure(member)
-        limit = self.max_displacement
-        parts, finite, reach = [], True, 0.0
-        for root in member:
-            value = self._values[root]
-            high, low = float(value.max()), float(value.min())
-            if not (math.isfinite(high) and math.isfinite(low)):
-                finite = False
-                value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
-                high, low = float(value.max()), float(value.min())
-            if high > limit or low < -limit:  # most values need no clamping
-                value = np.minimum(np.maximum(value, -limit), limit)
-            parts.append(value)
-            reach = max(reach, min(limit, max(high, -low)))
-        return parts, finite, reach
 
     def batch(self, members: Sequence[Member]) -> tuple[np.ndarray, np.ndarray]:
         """(clamped displacements, shape (len(members), self.size), float32;
@@ -172,12 +150,21 @@ class Behaviours:
             return clamped, finite
         self._ensure([root for member in members for root in member])
         out = np.empty((count, len(members[0]) if count else 1, *shape), dtype=DTYPE)
-        for k, (row, member) in enumerate(zip(out, members)):
-            parts, finite[k], _ = self._clamped(member)
-            for component, part in zip(row, parts):
-                component[...] = part
+        values = self._values
+        for row, member in zip(out, members):
+            for component, root in zip(row, member):
+                component[...] = values[root]
+        # The clamp is elementwise, so the whole block at once gives each row what
+        # clamping each member's values would: three numpy calls, not a few per member.
+        flat = out.reshape(count, -1)
+        with np.errstate(invalid="ignore"):
+            good = np.isfinite(flat)
+            finite = good.all(axis=1)
+            if not finite.all():
+                flat[~good] = 0.0
+            np.minimum(np.maximum(flat, -self.max_displacement, out=flat), self.max_displacement, out=flat)
         self._trim()
-        return out.reshape(count, -1), finite
+        return flat, finite
 
     def features(self, member: Member) -> np.ndarray:
         return self.batch([member])[0][0]
