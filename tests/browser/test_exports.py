@@ -176,3 +176,20 @@ try {
   window.failed = String(error);
 }
 </script>"""
+
+
+def test_gallery_cards_play_a_short_loop_on_hover(watched: Watched, live_server):
+    create_perturbation(live_server, "hover wave", "sin(y * 2 + t) * 0.8")
+    page = start(watched, live_server)
+    open_gallery(page)
+    card = page.locator(".gallery-card", has=page.locator(".gallery-name", has_text="hover wave")).first
+    card.hover()
+    page.wait_for_function("() => Number(document.querySelector('.gallery-hover')?.dataset.frames ?? 0) >= 2",
+                           timeout=READY_TIMEOUT_MS)
+    first = page.evaluate("document.querySelector('.gallery-hover').toDataURL()")
+    page.wait_for_function("f => document.querySelector('.gallery-hover').toDataURL() !== f", arg=first,
+                           timeout=READY_TIMEOUT_MS)
+    page.mouse.move(0, 0)
+    page.wait_for_function("() => document.querySelector('.gallery-hover') === null")
+    assert card.locator("img.gallery-thumb, .gallery-thumb.none").count() == 1
+    no_errors(watched)

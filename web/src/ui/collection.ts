@@ -119,10 +119,10 @@ export class Collection {
       owns: (item) => this.ownership.perturbationToken(item.id) !== null,
       modelName: (id) => this.modelChoice.modelName(id),
       glslOf: (item) => this.glslOf(item),
-      draw: (canvas, glsl, pose) => {
+      draw: (canvas, glsl, pose, t) => {
         const model = this.models.current;
         if (model === null) return;
-        grid.uniforms.sbTime.value = host.time();
+        grid.uniforms.sbTime.value = t ?? host.time();
         this.offscreen.draw(canvas, model.geometry, glsl, pose);
       },
       time: () => host.time(),

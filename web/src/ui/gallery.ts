@@ -8,6 +8,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import type { GalleryQuery, Perturbation, PerturbationPage } from '../data/api';
 import { FIELD_OF_VIEW, FRAMED_RADIUS, framingDistance } from '../rendering/cameras';
 import { button, el, modal } from './dom';
+import { bindHoverLoop } from './hoverLoop';
 
 export const SEARCH_DEBOUNCE_MS = 300;
 
@@ -34,8 +35,8 @@ export interface GalleryActions {
   modelName(id: string | null): string;
   /** The GLSL declarations of the item's genome (the grid's kind). */
   glslOf(item: Perturbation): Promise<string>;
-  /** Draw the item on the model on show into `canvas`, seen from `pose`. */
-  draw(canvas: HTMLCanvasElement, glsl: string, pose: PerspectiveCamera): void;
+  /** Draw the item on the model on show into `canvas`, seen from `pose`, at time t (default: the clock's). */
+  draw(canvas: HTMLCanvasElement, glsl: string, pose: PerspectiveCamera, t?: number): void;
   /** The animation's time now (changes while it plays). */
   time(): number;
   /** A camera posed as the grid's view. */
@@ -206,6 +207,10 @@ export class Gallery {
     ); // prettier-ignore
     open.title = item.text;
     open.addEventListener('click', () => this.showDetail(item));
+    bindHoverLoop(open, picture, {
+      glsl: () => this.actions.glslOf(item),
+      draw: (canvas, glsl, t) => this.actions.draw(canvas, glsl, this.actions.pose(), t),
+    });
     return el('li', {}, open);
   }
 
