@@ -7,6 +7,7 @@ three.js's GLTFLoader plays the animated GLB: frame k is the numpy bake at that 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import urllib.request
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from consumers import need
-from test_breeding import no_errors, start, watched  # noqa: F401 (fixture)
+from test_breeding import no_errors, start, state, watched  # noqa: F401 (fixture)
 from test_gallery import create_perturbation, open_gallery, open_item
 from test_grid import READY_TIMEOUT_MS, Watched
 
@@ -72,9 +73,9 @@ def test_the_dialog_lists_every_file_and_states_its_size_and_folds(watched: Watc
     assert warning.is_visible() and f"{folded:,} faces fold through" in warning.text_content()
 
     make(page, dialog, "glb-animation")
-    state = dialog.locator(".export-file[data-format='glb-animation'] .export-file-state").text_content()
+    row_state = dialog.locator(".export-file[data-format='glb-animation'] .export-file-state").text_content()
     # The human at the default frames; nothing moves in t here, so one still target holds it.
-    assert "KB" in state and "one loop, 61 frames in 1 morph target" in state, state
+    assert "KB" in row_state and "one loop, 61 frames in 1 morph target" in row_state, row_state
     page.screenshot(path=str(tmp_path / "export-dialog.png"))
     no_errors(watched)
 
@@ -84,8 +85,11 @@ def test_one_loop_recorded_from_the_grid_and_solo(watched: Watched, live_server,
     ffprobe = need("ffprobe")
     page = start(watched, live_server)
     page.evaluate(f"window.__shapebreederCollection.setRecording({{ fps: {fps}, maxSize: 240 }})")
-    if fmt == "gif":
-        page.keyboard.press("Shift+3")  # solo view of cell 3
+    if fmt == "gif":  # the solo view of a cell that moves in t
+        moving = [i for i, cell in enumerate(state(page)["shown"]) if re.search(r"\bt\b", cell["text"])]
+        assert moving, state(page)["shown"]
+        page.keyboard.press(f"Shift+{moving[0] + 1}")
+        page.wait_for_function(f"() => window.__shapebreeder.state().solo === {moving[0]}")
     page.keyboard.press("1")
     page.keyboard.press("e")
     dialog = page.get_by_role("dialog", name="Export")
@@ -95,7 +99,7 @@ def test_one_loop_recorded_from_the_grid_and_solo(watched: Watched, live_server,
         save.click()
     path = tmp_path / info.value.suggested_filename
     info.value.save_as(path)
-    assert path.suffix == f".{fmt}"
+    assert path.name.endswith(f"-{'grid' if fmt == 'webm' else 'solo'}-loop.{fmt}"), path.name
     probe = json.loads(subprocess.run(
         [ffprobe, "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
          "stream=codec_name,width,height,nb_read_frames", "-show_entries", "format=duration", "-of", "json", str(path)],
@@ -106,6 +110,12 @@ def test_one_loop_recorded_from_the_grid_and_solo(watched: Watched, live_server,
     assert stream["codec_name"] == ("vp8" if fmt == "webm" else "gif")
     assert max(int(stream["width"]), int(stream["height"])) == 240
     assert float(probe["format"]["duration"]) == pytest.approx(20.0, abs=0.6)
+    # The frames move: the first and a later one differ.
+    raw = subprocess.run([need("ffmpeg"), "-v", "error", "-i", str(path), "-vf", f"select=eq(n\\,0)+eq(n\\,{5 * fps})",
+                          "-vsync", "0", "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True, timeout=120,
+                         check=True).stdout
+    first, later = np.frombuffer(raw, np.uint8).reshape(2, -1).astype(int)
+    assert np.count_nonzero(np.abs(first - later) > 16) > 0.002 * first.size
     no_errors(watched)
 
 
