@@ -128,7 +128,7 @@ void ShapebreederPerturbation_float(float3 PositionOS, float3 NormalOS, float Ti
   float3 pv = p + bitangent * h;
   float3 edgeU = pu + sb_displacement(pu, NormalOS, t, SB_AMPLITUDE, SB_LIMIT) - (p + d);
   float3 edgeV = pv + sb_displacement(pv, NormalOS, t, SB_AMPLITUDE, SB_LIMIT) - (p + d);
-  float3 rebuilt = cross(edgeV, edgeU);
+  float3 rebuilt = cross(edgeU, edgeV);  // tangent x bitangent = n, so a flat surface keeps its normal
   NormalOut = dot(rebuilt, rebuilt) > 1e-20 ? normalize(rebuilt) : n;
 }}
 void ShapebreederPerturbation_half(half3 PositionOS, half3 NormalOS, half Time,

@@ -106,3 +106,29 @@ def test_unknown_glsl_words_are_refused():
     with pytest.raises(ValueError, match="textureLod"):
         hlsl.to_hlsl("float f(float a) { return textureLod(a); }")
     assert not re.search(r"\bvec[234]\b", hlsl.unity_custom_function(validate_genome(GENOMES[1])))
+
+
+def test_unity_normal_rebuild_keeps_the_outside_out():
+    """The snippet's tangent frame, transcribed: with no displacement the rebuilt normal is
+    the normal itself (not its opposite); a shear tilts it the way the surface tilts."""
+    code = hlsl.unity_custom_function(validate_genome(GENOMES[0]))
+    assert "cross(n, abs(n.y) < 0.99 ? float3(0.0, 1.0, 0.0) : float3(1.0, 0.0, 0.0))" in code
+    assert "float3 bitangent = cross(n, tangent);" in code and "float3 rebuilt = cross(edgeU, edgeV);" in code
+    import numpy as np
+
+    def rebuilt(n, displacement, p=np.zeros(3), h=0.01):
+        n = n / np.linalg.norm(n)
+        up = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.99 else np.array([1.0, 0.0, 0.0])
+        tangent = np.cross(n, up) / np.linalg.norm(np.cross(n, up))
+        bitangent = np.cross(n, tangent)
+        d = displacement(p)
+        edge_u = p + tangent * h + displacement(p + tangent * h) - (p + d)
+        edge_v = p + bitangent * h + displacement(p + bitangent * h) - (p + d)
+        out = np.cross(edge_u, edge_v)
+        return out / np.linalg.norm(out)
+
+    for n in (np.array([0.0, 0.0, 1.0]), np.array([0.3, 0.5, 0.8]), np.array([0.0, 1.0, 0.0])):
+        np.testing.assert_allclose(rebuilt(n, lambda p: np.zeros(3)), n / np.linalg.norm(n), atol=1e-9)
+    # The plane z = 0 (normal +z) sheared to z = 0.5 x: its normal is (-0.5, 0, 1) normalised.
+    sheared = rebuilt(np.array([0.0, 0.0, 1.0]), lambda p: np.array([0.0, 0.0, 0.5 * p[0]]))
+    np.testing.assert_allclose(sheared, np.array([-0.5, 0.0, 1.0]) / np.sqrt(1.25), atol=1e-9)
