@@ -5,8 +5,8 @@ PostgreSQL with --postgres URL, a scratch database: its schema is dropped), crea
 an evolution with the default parameters (guided, population 300, the human), and
 then, interleaved round by round in one run, times
 
-- one ``POST /steps`` over a kept-alive loopback connection: its wall time (what a
-  person waits for) and the CPU time the gunicorn worker spent on it (what the server
+- one ``POST /steps`` over loopback (connected before the clock starts): its wall
+  time (what a person waits for) and the CPU time the gunicorn worker spent on it (what the server
   pays; read from /proc, the worker serving nothing else);
 - one step of the paper's prototype (bench/step.py: DEAP ``gp.compile`` and a Python
   loop over the 10,000 grid points, population 100), wall and CPU time;
@@ -83,12 +83,15 @@ def measure(label: str, url: str, rounds: int, folder: Path, prototype, proto_sa
         (worker,) = worker_pids(server.process.pid)
         status, body = request(server.url + "/api/evolutions", {"params": {"seed": 1}})
         assert status == 201, body
-        connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=120)
         mesh = human()
         state = evolution.start(evolution.Params.from_json({"seed": 1}), model=mesh)
         pset, toolbox, population = prototype
         for k in range(rounds + 2):  # the first two warm up (model cache, imports)
             pick = body["shown"][k % 3]["id"]
+            # A fresh connection each round: the prototype's step outlasts gunicorn's
+            # 2 s keep-alive (a browser reconnects the same way after an idle spell).
+            connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=120)
+            connection.connect()
             before, began = cpu_seconds(worker), time.perf_counter()
             connection.request("POST", f"/api/evolutions/{body['id']}/steps", json.dumps({"picks": [pick]}),
                                {"Content-Type": "application/json"})
@@ -98,6 +101,7 @@ def measure(label: str, url: str, rounds: int, folder: Path, prototype, proto_sa
             time.sleep(0.05)  # let the worker's tick-granular CPU count settle
             cpu = cpu_seconds(worker) - before
             assert response.status == 200, raw[:300]
+            connection.close()
             body = json.loads(raw)
             began, began_cpu = time.perf_counter(), time.process_time()
             proto = prototype_step(pset, toolbox, population, proto_sample)
@@ -113,7 +117,6 @@ def measure(label: str, url: str, rounds: int, folder: Path, prototype, proto_sa
                                ("proto_cpu", proto_cpu), ("engine_cpu", engine_cpu), ("bytes", len(raw)),
                                ("glsl", sum(len(i["glsl"].encode()) for i in body["shown"]))):
                 out[key].append(value)
-        connection.close()
     finally:
         server.stop()
     return out

@@ -26,8 +26,9 @@ from .errors import Conflict, NotFound
 from .tables import Evolution, Generation, utcnow
 
 # Generations that stay whole: the last before each multiple of FULL_EVERY.  Reading
-# a generation decodes at most this many deltas (a few milliseconds each).
-FULL_EVERY = 32
+# a generation decodes at most FULL_EVERY - 1 deltas (about 8 ms of CPU each at
+# population 300); a whole one costs about 5 deltas' bytes.
+FULL_EVERY = 16
 
 
 def pack(state: dict) -> bytes:

@@ -110,30 +110,38 @@ def _nodes_delta(old: list, new: list) -> tuple[dict, list]:
 
 def _nodes_restore(raw: dict, new: list, new_to_old: list[int]) -> list:
     runs, names, arity = raw["runs"], raw["names"], raw["arity"]
-    ops, children, leaves = iter(raw["ops"]), iter(raw["children"]), iter(raw["leaves"])
+    ops, children, leaves = raw["ops"], raw["children"], raw["leaves"]
     out: list = []
-    end = 0
+    append = out.append
+    end = op_at = child_at = leaf_at = 0
     for k in range(0, len(runs), 3):
-        jump, copied, written = runs[k : k + 3]
-        start = end + jump
-        for entry in new[start : start + copied]:
-            # A copied entry's children are new indices: back to the old ones.
-            out.append([entry[0], *[new_to_old[c] for c in entry[1:]]] if type(entry) is list else entry)
-        end = start + copied
-        for _ in range(written):
-            op = next(ops)
-            name, arguments = names[op], arity[op]
-            position = len(out)
-            if arguments:
-                entry = [name]
-                for _ in range(arguments):
-                    child = next(children)
-                    entry.append(position - child if child > 0 else new_to_old[-1 - child])
-                out.append(entry)
-            elif name == "":
-                out.append(next(leaves))
+        start = end + runs[k]
+        end = start + runs[k + 1]
+        # A copied entry's children are new indices: back to the old ones.
+        for entry in new[start:end]:
+            if type(entry) is not list:
+                append(entry)
+            elif len(entry) == 3:
+                append([entry[0], new_to_old[entry[1]], new_to_old[entry[2]]])
+            elif len(entry) == 2:
+                append([entry[0], new_to_old[entry[1]]])
             else:
-                out.append(name)
+                append([entry[0], *[new_to_old[c] for c in entry[1:]]])
+        for op in ops[op_at : op_at + runs[k + 2]]:
+            name, count = names[op], arity[op]
+            if count:
+                position = len(out)
+                entry = [name]
+                for child in children[child_at : child_at + count]:
+                    entry.append(position - child if child > 0 else new_to_old[-1 - child])
+                child_at += count
+                append(entry)
+            elif name == "":
+                append(leaves[leaf_at])
+                leaf_at += 1
+            else:
+                append(name)
+        op_at += runs[k + 2]
     return out
 
 

@@ -110,3 +110,18 @@ def test_an_evolution_stored_whole_before_deltas_still_steps_and_reads(app, clie
     first = client.get(f"/api/evolutions/{record.id}/generations/0").get_json()
     assert [i["genome"] for i in first["shown"]] == [i["genome"] for i in shown]
     assert client.post(f"/api/evolutions/{record.id}/branches", json={"generation": 0}).status_code == 201
+
+
+def test_a_long_history_keeps_a_whole_generation_every_full_every(app, client):
+    body = _start(client, seed=8, population=20, fitness="paper")
+    seen = [body]
+    for k in range(store.FULL_EVERY + 2):
+        picks = [seen[-1]["shown"][k % 3]["id"]]
+        seen.append(client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": picks}).get_json())
+    bases = [r.state_base for r in _rows(app, body["id"])]
+    whole = store.FULL_EVERY - 1  # the last before a multiple of FULL_EVERY
+    assert bases[whole] is None and bases[-1] is None
+    assert all(base == n + 1 for n, base in enumerate(bases[:-1]) if n != whole)
+    for number in (0, whole - 1, whole, whole + 1, len(seen) - 1):
+        read = client.get(f"/api/evolutions/{body['id']}/generations/{number}").get_json()
+        assert read["shown"] == seen[number]["shown"], number
