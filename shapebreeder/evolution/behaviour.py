@@ -151,9 +151,16 @@ class Behaviours:
         self._ensure([root for member in members for root in member])
         out = np.empty((count, len(members[0]) if count else 1, *shape), dtype=DTYPE)
         values = self._values
-        for row, member in zip(out, members):
-            for component, root in zip(row, member):
-                component[...] = values[root]
+        # Members whose values have one shape are spread over the samples at once
+        # (one fancy assignment per shape, not one numpy call per member).
+        groups: dict[tuple, list[tuple[int, int]]] = {}
+        for k, member in enumerate(members):
+            for component, root in enumerate(member):
+                groups.setdefault((component, values[root].shape), []).append((k, root))
+        for (component, part_shape), entries in groups.items():
+            where = np.fromiter((k for k, _ in entries), dtype=np.intp, count=len(entries))
+            own = (1,) * (len(shape) - len(part_shape)) + tuple(part_shape)  # numpy's broadcasting
+            out[where, component] = np.stack([values[root] for _, root in entries]).reshape(len(entries), *own)
         # The clamp is elementwise, so the whole block at once gives each row what
         # clamping each member's values would: three numpy calls, not a few per member.
         flat = out.reshape(count, -1)
