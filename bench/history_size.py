@@ -8,7 +8,7 @@ as stored now (the current generation whole, earlier ones as deltas,
 storage/history.py) against the same states stored whole, as before.  Also checks
 that every generation reads back as it was shown.
 
-    .venv/bin/python bench/history_size.py [--picks 30] [--postgres URL]
+    .venv/bin/python bench/history_size.py [--quick] [--picks 30] [--postgres URL]
 """
 
 from __future__ import annotations
@@ -68,10 +68,13 @@ def session(url: str, picks: int, seed: int) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smoke run: 8 picks")
     parser.add_argument("--picks", type=int, default=30)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--postgres", help="a scratch PostgreSQL database URL (its schema is dropped)")
     args = parser.parse_args()
+    if args.quick:
+        args.picks = 8
     targets = []
     with tempfile.TemporaryDirectory() as folder:
         targets.append(("SQLite", f"sqlite:///{folder}/history.sqlite3"))
