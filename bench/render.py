@@ -54,7 +54,8 @@ CHROMIUM_ARGS = [
 ]
 VIEWPORT = {"width": 900, "height": 900}
 RATIO_TARGET = 0.8
-SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{ return ).*?; \}")
+# The first tree's function, one line or with locals (glsl.tree_function): its body has no braces.
+SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{)[^}]*\}")
 
 COUNT_FRAMES = """async ([hooks, seconds]) => {
   const read = () => window[hooks].frames;
@@ -107,7 +108,7 @@ def trivial_nine(route) -> None:
     response = route.fetch()
     body = response.json()
     for i, individual in enumerate(body["shown"]):
-        individual["glsl"], count = SB_F0.subn(rf"\g<1>0.3 * sin(y + t) + {i + 1}.0e-6; }}", individual["glsl"])
+        individual["glsl"], count = SB_F0.subn(rf"\g<1> return 0.3 * sin(y + t) + {i + 1}.0e-6; }}", individual["glsl"])
         assert count == 1, individual["glsl"]
     route.fulfill(response=response, body=json.dumps(body))
 

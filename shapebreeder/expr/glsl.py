@@ -13,6 +13,8 @@ variable names and formatted numbers: no user text ever enters shader code.
 
 from __future__ import annotations
 
+import re
+
 from .numeric import DEFAULT_MAX_DISPLACEMENT
 from .primitives import GLSL_HELPERS, PRIMITIVES
 from .tree import Genome, Tree, format_constant
@@ -54,6 +56,67 @@ def expression(tree: Tree) -> str:
     return out[0]
 
 
+def tree_function(name: str, tree: Tree) -> str:
+    """``float name(float x, float y, float z, float t)`` computing ``tree``, each
+    repeated subtree once: a subtree used in more than one place becomes a local
+    ``float sN = ...;`` (hash-consed on its structure), so the GPU does not
+    compute it again.  Without repeats the body is one ``return``."""
+    signature = f"float {name}(float x, float y, float z, float t)"
+    locals_, result = shared_expression(tree)
+    if not locals_:
+        return f"{signature} {{ return {result}; }}"
+    body = "".join(f"  float {local} = {text};\n" for local, text in locals_)
+    return f"{signature} {{\n{body}  return {result};\n}}"
+
+
+def shared_expression(tree: Tree) -> tuple[list[tuple[str, str]], str]:
+    """(locals as (name, GLSL) in evaluation order, the final GLSL expression):
+    every operation node used more than once in the tree's DAG gets a local."""
+    # Hash-cons the tree: each distinct subtree one id, children before parents.
+    ids: dict[tuple, int] = {}
+    keys: list[tuple] = []
+    uses: list[int] = []
+    out: list[int] = []
+    stack: list[tuple[Tree, bool]] = [(tree, False)]
+    while stack:
+        node, visited = stack.pop()
+        if isinstance(node, list) and not visited:
+            stack.append((node, True))
+            stack.extend((child, False) for child in reversed(node[1:]))
+            continue
+        if isinstance(node, list):
+            arity = len(node) - 1
+            key: tuple = (node[0], *out[-arity:])
+            del out[-arity:]
+        else:
+            key = ("var", node) if isinstance(node, str) else ("const", float(node))
+        ident = ids.get(key)
+        if ident is None:
+            ident = ids[key] = len(keys)
+            keys.append(key)
+            uses.append(0)
+            if key[0] not in ("var", "const"):
+                for child in key[1:]:
+                    uses[child] += 1
+        out.append(ident)
+    root = out[0]
+    texts: list[str] = []
+    locals_: list[tuple[str, str]] = []
+    for ident, key in enumerate(keys):
+        if key[0] == "var":
+            texts.append(key[1])
+        elif key[0] == "const":
+            texts.append(literal(key[1]))
+        else:
+            text = PRIMITIVES[key[0]].glsl.format(*(texts[child] for child in key[1:]))
+            if uses[ident] > 1 and ident != root:
+                local = f"s{len(locals_)}"
+                locals_.append((local, text))
+                text = local
+            texts.append(text)
+    return locals_, texts[root]
+
+
 def scalar_functions(genome: Genome) -> str:
     """The helpers and one ``float sb_fN(float x, float y, float z, float t)`` per tree.
 
@@ -62,7 +125,7 @@ def scalar_functions(genome: Genome) -> str:
     """
     lines = [GLSL_HELPERS.rstrip("\n")]
     for index, tree in enumerate(genome.trees):
-        lines.append(f"float sb_f{index}(float x, float y, float z, float t) {{ return {expression(tree)}; }}")
+        lines.append(tree_function(f"sb_f{index}", tree))
     return "\n".join(lines)
 
 
@@ -159,6 +222,22 @@ void vertex() {{
   VERTEX += sb_displacement(VERTEX * model_scale, NORMAL, TIME * time_scale, amplitude, max_displacement) / model_scale;
 }}
 """
+
+
+# What counts as one operation in emitted code: a call, or an arithmetic operator
+# (a sign that is part of a literal, "(-0.5)" or "1e-07", is not one).
+_NUMBER = re.compile(r"(?<![A-Za-z_0-9])(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_OPERATION = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\(|[+*/]|-(?![0-9.])")
+_FUNCTION = re.compile(r"float sb_f[0-9]+\(float x, float y, float z, float t\) \{(.*?)\}", re.S)
+
+
+def operations(code: str) -> int:
+    """Operations per vertex in the per-tree functions of ``code`` (GLSL text
+    from this module): calls and arithmetic operators, each counted once."""
+    total = 0
+    for body in _FUNCTION.findall(code):
+        total += len(_OPERATION.findall(_NUMBER.sub("0", body)))
+    return total
 
 
 TARGETS = {"three": three_export, "glsl": standalone_vertex_shader, "godot": godot_shader}

@@ -72,7 +72,21 @@ def random_genomes(count: int = 300, seed: int = 7) -> dict[str, Genome]:
     return {f"random-{i}": random_genome(rng, modes[i % len(modes)], max_depth=7) for i in range(count)}
 
 
-ALL_GENOMES = {**figure_7_genomes(), **edge_genomes(), **random_genomes()}
+def shared_genomes(count: int = 60, seed: int = 11) -> dict[str, Genome]:
+    """Trees that repeat subtrees (as additive steps make them): locals in the shader."""
+    rng = random.Random(seed)
+    out = {}
+    for i in range(count):
+        inner = random_genome(rng, "uniform", max_depth=3).trees[0]
+        other = random_genome(rng, "uniform", max_depth=3).trees[0]
+        tree = ["add", inner, ["mul", 0.3, ["mul", ["sin", inner], ["add", inner, other]]]]
+        modes = sorted(MODES)
+        mode = modes[i % len(modes)]
+        out[f"shared-{i}"] = Genome(mode, (tree,) * MODES[mode])
+    return out
+
+
+ALL_GENOMES = {**figure_7_genomes(), **edge_genomes(), **random_genomes(), **shared_genomes()}
 
 
 # --- glslangValidator ------------------------------------------------------------
@@ -289,6 +303,25 @@ vec3 sb_displacement(vec3 p, vec3 n, float t, float sb_amplitude, float sb_limit
 
 def test_golden_displacement_function():
     assert glsl.displacement_function(Genome("uniform", (["sin", "x"],))) == GOLDEN_UNIFORM_SIN_X
+
+
+def test_a_repeated_subtree_is_computed_once():
+    tree = parse("sin(x * y) + 0.3 * sin(x * y) * (x * y)")
+    assert glsl.tree_function("sb_f0", tree) == (
+        "float sb_f0(float x, float y, float z, float t) {\n"
+        "  float s0 = sb_mul(x, y);\n"
+        "  float s1 = sin(s0);\n"
+        "  return (s1 + sb_mul(sb_mul(0.3, s1), s0));\n"
+        "}"
+    )
+    # mul, sin, mul, mul, add: five, where the tree written out has eight.
+    assert glsl.operations(glsl.displacement_function(Genome("uniform", (tree,)))) == 5
+    assert glsl.operations(f"float sb_f0(float x, float y, float z, float t) {{ return {glsl.expression(tree)}; }}") == 8
+
+
+def test_operations_count_calls_and_operators_not_signs_of_literals():
+    code = glsl.displacement_function(Genome("axes", (parse("x - -0.5"), parse("-x * 1e-07"), parse("sqrt(y)"))))
+    assert glsl.operations(code) == 1 + 2 + 2  # "-" ; neg and sb_mul ; sqrt and abs
 
 
 def test_modes_combine_the_trees_as_the_design_says():
