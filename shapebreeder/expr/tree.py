@@ -162,8 +162,13 @@ ATOM_PRECEDENCE = 4
 
 
 def format_constant(value: float) -> str:
-    """Shortest text that reads back as exactly ``value`` (Python's repr)."""
-    return repr(float(value))
+    """Shortest text that reads back as exactly ``value``: Python's repr, and a
+    whole number without its ".0" (``2 * x``; -0.0 keeps its sign)."""
+    value = float(value)
+    negative_zero = value == 0.0 and math.copysign(1.0, value) < 0
+    if value.is_integer() and abs(value) <= MAX_CONSTANT and not negative_zero:
+        return str(int(value))
+    return repr(value)
 
 
 def to_text(tree: Tree) -> str:
