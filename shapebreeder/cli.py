@@ -129,7 +129,9 @@ def bake_command(args) -> int:
 def shader_command(args) -> int:
     from .expr import glsl
 
-    genome = _load_genome(args.perturbation, _database_url(args))
+    from .expr.simplify import simplify_genome
+
+    genome = simplify_genome(_load_genome(args.perturbation, _database_url(args)))  # exactly the same shape, shorter
     if args.target in ("unity", "unreal"):
         from .expr import hlsl
         from .meshes import normalisation, parse_model

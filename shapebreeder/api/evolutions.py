@@ -10,6 +10,7 @@ from .. import evolution as engine
 from ..evolution.extents import displaced_box
 from ..evolution.strategies import RELATIVE_COST
 from ..expr import glsl
+from ..expr.simplify import simplify_genome
 from ..expr.tree import Genome, genome_text, validate_genome
 from ..storage import evolutions as store
 from ..storage import models as model_store
@@ -53,7 +54,9 @@ def individual_json(ind) -> dict:
 
 
 def individual_out(raw: dict, model_id: str | None, params: dict) -> IndividualOut:
-    genome = validate_genome(raw["genome"])
+    # Simplified (exactly: the same shape), so a genome stored before the engine
+    # simplified is shown short too.
+    genome = simplify_genome(validate_genome(raw["genome"]))
     box = displaced_box(genome, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
     extent = None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1]))
     return IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
@@ -98,9 +101,9 @@ def _mesh_for(model_id: str | None):
 
 def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
     if perturbation_id is not None:
-        return validate_genome(gallery.get(database(), perturbation_id).genome)
+        return simplify_genome(validate_genome(gallery.get(database(), perturbation_id).genome))
     if genome_in is not None:
-        return validate_genome(genome_in.as_json())
+        return simplify_genome(validate_genome(genome_in.as_json()))
     return None
 
 

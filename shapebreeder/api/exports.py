@@ -10,6 +10,7 @@ from flask import Blueprint, Response
 from ..export import FORMATS
 from ..export.files import export_file
 from ..expr import glsl, hlsl
+from ..expr.simplify import simplify_genome
 from ..expr.tree import Genome, validate_genome
 from ..meshes import normalisation, parse_model
 from ..storage import models as model_store
@@ -31,6 +32,7 @@ EXPOSED_HEADERS = "Content-Length, Content-Disposition, " + ", ".join(
 
 
 def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
+    genome = simplify_genome(genome)  # the same shape, fewer operations per vertex
     if target in ENGINE_SHADERS:
         centre, scale = normalisation(parse_model(json.loads(model_store.get(database(), model_id).geometry)))
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))

@@ -9,6 +9,7 @@ from datetime import timezone
 from flask import Blueprint, Response, url_for
 
 from ..export import FORMATS
+from ..expr.simplify import simplify_genome
 from ..expr.tree import genome_text, validate_genome
 from ..storage import models as model_store
 from ..storage import perturbations as store
@@ -70,8 +71,10 @@ def _decode_thumbnail(text: str | None) -> bytes | None:
 
 
 def _out(row, has_thumbnail: bool) -> dict:
+    # Shown simplified (exactly: the same shape), also what was saved before simplification.
+    genome = simplify_genome(validate_genome(row.genome))
     return {
-        "id": row.id, "name": row.name, "note": row.note, "genome": row.genome, "text": row.text,
+        "id": row.id, "name": row.name, "note": row.note, "genome": genome.to_json(), "text": genome_text(genome),
         "model_id": row.model_id, "parent_id": row.parent_id, "created_at": _utc(row.created_at),
         "thumbnail_url": url_for("perturbations.thumbnail", perturbation_id=row.id) if has_thumbnail else None,
     }
@@ -88,7 +91,7 @@ def list_perturbations(query: PerturbationQuery):
 @endpoint(bp, "POST", "/perturbations", "Save a perturbation to the gallery; returns its owner token",
           body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,), links=SAVED)
 def create(body: PerturbationIn):
-    genome = validate_genome(body.genome.as_json())
+    genome = simplify_genome(validate_genome(body.genome.as_json()))
     thumbnail = _decode_thumbnail(body.thumbnail)
     if body.model_id is not None:
         model_store.get(database(), body.model_id)

@@ -26,7 +26,7 @@ from .samples import samples_for, view_samples_for
 from .showcase import Showcase, choose_diverse, choose_nine
 from .state import Round, State
 from .strategies import Strategy, strategy_for
-from .tidy import Tidy
+from .tidy import Tidy, check_points
 
 MAX_GENERATIONS = 1000
 # Fresh random individuals tried when the population cannot fill the showcase.
@@ -135,7 +135,7 @@ class _Run:
         if self.strategy.digits is None:
             return members
         if self._tidy is None:
-            self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below)
+            self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below, check_points(self.behaviours.samples))
         out = []
         for k, member in enumerate(members):
             if changed is not None and not changed[k]:
@@ -144,6 +144,16 @@ class _Run:
             tidied = self._tidy.member(member)
             out.append(tidied if self.fits(tidied) else member)
         return out
+
+    def simplify(self, members: list[Member]) -> list[Member]:
+        """Members tidied and simplified (tidy.py, expr/simplify.py), so what is
+        bred, stored and shown is the short form; only new trees are looked at.
+        Simplification keeps the shape (checked), so this may follow measuring."""
+        if self.strategy.digits is None:
+            return members
+        self.tidy([])  # makes self._tidy
+        assert self._tidy is not None
+        return [self._tidy.simplified(member) for member in members]
 
     def fitness(
         self, members: list[Member], picks: list[Member], posterior: Posterior | None = None
@@ -201,7 +211,7 @@ def start(params: Params, model: Any = None, strategy: Strategy | None = None) -
         members = [run.fresh_member() for _ in range(params.population)]
     # Folded and rounded from the first generation on (strategies with digits):
     # "0.84", not "sin(-floor(-0.847))".
-    members = run.tidy(members)
+    members = run.simplify(run.tidy(members))
     ids = [str(n) for n in range(params.population)]
     # Generation 0 has no fitness: the population is in random order already.
     showcase = run.showcase(members, [], range(len(members)), None)
@@ -253,6 +263,7 @@ def step(
             offspring = proposals.fit(run, offspring, reshaped, pick_members)
         if strategy.additive:
             offspring = proposals.extend(run, offspring, pick_members, posterior, size)
+        offspring = run.simplify(offspring)
         members = keep + [members[k] for k in survivors] + offspring
         ids = keep_ids + [ids[k] for k in survivors] + [str(n) for n in range(next_id, next_id + bred)]
         next_id += bred

@@ -143,7 +143,9 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
         component = rng.randrange(run.width)
         base = pick[component]
         product = rng.random() < EXTEND_PRODUCTS
-        if product and forest.nodes[base][0] != CONSTANT and forest.sizes[base] <= PRODUCT_MAX_NODES:
+        fresh = term
+        product = product and forest.nodes[base][0] != CONSTANT and forest.sizes[base] <= PRODUCT_MAX_NODES
+        if product:
             # pick * (1 + c g): a term that scales the pick where g is large.
             term = forest.node(("mul", base, term))
         if max(forest.heights[base], forest.heights[term] + 1) + 1 > limit:
@@ -158,7 +160,11 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
             c = round_constant(unit * factor, run.strategy.digits)
             if c == 0.0:
                 continue
-            root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
+            if product:  # written pick * (c g + 1), not pick + c (pick g): the pick once
+                scaled = forest.node(("mul", forest.node((CONSTANT, c)), fresh))
+                root = forest.node(("mul", base, forest.node(("add", scaled, forest.node((CONSTANT, 1.0))))))
+            else:
+                root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
             proposals.append(pick[:component] + (root,) + pick[component + 1 :])
     proposals = [m for m in dict.fromkeys(run.tidy(proposals)) if run.fits(m, EXTEND_MAX_NODES)]
     if not proposals:

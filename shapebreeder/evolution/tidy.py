@@ -9,9 +9,12 @@
   ``(g + a) + b`` is ``g + (a + b)``, ``a * (g + b)`` is ``a * g + a b``,
   ``a * -g`` is ``(-a) * g``, ``-(-g)`` is ``g``, ``1 * g`` and ``g + 0`` are ``g``;
 
-and rounds every constant it makes to ``digits`` significant digits.  The
-displacement changes only by that rounding (and where a product saturates), so
-the engine tidies offspring before measuring them.
+and rounds every constant it makes to ``digits`` significant digits.  Then
+``expr.simplify`` (like terms, factoring, signs, floor/ceil idempotence; each
+rewrite checked on ``points``, the model's samples) and a last rounding of the
+constants it made, so the engine breeds simplified trees and parents stay
+simplified.  The displacement changes only by that rounding (and where a product
+saturates), so the engine tidies offspring before measuring them.
 """
 
 from __future__ import annotations
@@ -19,24 +22,64 @@ from __future__ import annotations
 import numpy as np
 
 from ..expr.primitives import PRIMITIVES
+from ..expr.simplify import Checker, Simplifier
 from .forest import CONSTANT, Forest
 from .operators import round_constant
+from .samples import Samples
+
+
+# Sample points simplification is checked on (besides its special values): this
+# many of the samples, spread evenly over them (vertices and times alike).
+CHECK_POINTS = 256
+
+
+def check_points(samples: Samples) -> dict[str, np.ndarray]:
+    """CHECK_POINTS of ``samples`` as flat x, y, z, t arrays of one length."""
+    full = {name: np.broadcast_to(value, samples.shape).reshape(-1) for name, value in samples.variables.items()}
+    count = len(next(iter(full.values())))
+    index = np.unique(np.linspace(0, count - 1, min(CHECK_POINTS, count)).astype(np.int64))
+    return {name: value[index] for name, value in full.items()}
 
 
 class Tidy:
     """Tidied ids of one forest's trees, memoised per node."""
 
-    def __init__(self, forest: Forest, digits: int | None, tidy_below: int = 0):
+    def __init__(self, forest: Forest, digits: int | None, tidy_below: int = 0, points=None):
         """Nodes with ids below ``tidy_below`` are taken as tidy already (the
         engine passes the size of the forest it was handed: what an earlier step
-        stored was tidied then), so only new nodes are looked at."""
+        stored was tidied then), so only new nodes are looked at.  ``points``
+        (x, y, z, t arrays of one length) are where simplification is checked."""
         self.forest = forest
         self.digits = digits
         self.tidy_below = tidy_below
         self._done: dict[int, int] = {}
+        self._rounded: dict[int, int] = {}
+        self.simplifier = Simplifier(forest, Checker(forest, points), fixed_below=tidy_below)
 
     def member(self, member: tuple[int, ...]) -> tuple[int, ...]:
         return tuple(self.root(root) for root in member)
+
+    def simplified(self, member: tuple[int, ...]) -> tuple[int, ...]:
+        """``member`` tidied, simplified (checked), and the constants that made
+        rounded to ``digits`` (not under floor or ceil: there a rounding is a jump)."""
+        return tuple(self._round(self.simplifier.root(self.root(root)), False) for root in member)
+
+    def _round(self, ident: int, under: bool) -> int:
+        done = self._rounded.get((ident, under))
+        if done is not None:
+            return done
+        if ident < self.tidy_below:
+            return ident
+        key = self.forest.nodes[ident]
+        if key[0] == CONSTANT:
+            result = ident if under else self._make_constant(key[1])
+        elif len(key) == 1:
+            result = ident
+        else:
+            inner = under or key[0] in ("floor", "ceil")
+            result = self.forest.node((key[0], *(self._round(c, inner) for c in key[1:])))
+        self._rounded[(ident, under)] = result
+        return result
 
     def root(self, ident: int) -> int:
         done = self._done

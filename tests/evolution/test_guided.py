@@ -223,22 +223,23 @@ def test_a_rigid_translation_is_dead_static_or_moving_but_an_inflation_is_not(ch
 
 
 def test_additive_steps_add_a_term_to_the_pick(model):
-    from shapebreeder.evolution.forest import CONSTANT
+    import re
+
+    from shapebreeder.expr.tree import to_text
 
     def extended_after(strategy):
         state = start(guided_params(), model=model, strategy=strategy)
         for k in (1, 4):
             state = step(state, [state.shown_ids[k]], model=model, strategy=strategy)
         pick = state.shown_ids[2]
-        pick_tree = state.forest.tree(state.members[state.ids.index(pick)][0])
+        pick_text = to_text(state.forest.tree(state.members[state.ids.index(pick)][0]))
         after = step(state, [pick], model=model, strategy=strategy)
-        forest = after.forest
-        # pick + c * g (or c * g + d, tidied); pick + d alone is the affine fit's
-        return [
-            r for (r,) in after.members
-            if forest.nodes[r][0] == "add" and forest.tree(forest.nodes[r][1]) == pick_tree
-            and forest.nodes[forest.nodes[r][2]][0] != CONSTANT
-        ]  # fmt: skip
+        # pick + c * g, simplified: the pick's terms (its constant joins the new
+        # constant at the end), then more; or pick * (c * g + 1).
+        terms = re.sub(r" [-+] [0-9.e-]+$", "", pick_text)
+        texts = [to_text(after.forest.tree(r)) for (r,) in after.members]
+        return [t for t in texts if len(t) > len(pick_text) and (t.startswith(terms + " ") or
+                t.startswith(f"({pick_text}) * (") or t.startswith(f"{pick_text} * ("))]  # fmt: skip
 
     assert len(extended_after(GUIDED)) >= 8
     assert len(extended_after(GUIDED.with_(additive=False))) <= 2
