@@ -52,11 +52,14 @@ import surfaces  # noqa: E402
 import targets  # noqa: E402
 from shapebreeder.evolution import Params, State, start, step  # noqa: E402
 from shapebreeder.evolution.strategies import STRATEGIES, Strategy  # noqa: E402
-from shapebreeder.expr.tree import genome_text, validate_genome  # noqa: E402
+from shapebreeder.expr import glsl  # noqa: E402
+from shapebreeder.expr.simplify import simplify_genome  # noqa: E402
+from shapebreeder.expr.tree import Genome, genome_text, validate_genome  # noqa: E402
 
 PICKS = 30
 CHECKPOINTS = (10, 20, 30)
 CLOSE = 0.3
+EQUATIONS_AT = 20  # the pick after which the nine shown equations are measured
 TARGETS_PER_MODE = 4
 FIGURE_7_COUNT = 4
 
@@ -124,6 +127,8 @@ def run(job: Job) -> dict:
     goal = viewer.see(target)
     user = random.Random(job.seed * 7919 + 1)
     closest, dead_cells, duplicates, cells, seconds = [], 0, 0, 0, 0.0
+    chars: list[int] = []
+    ops: list[int] = []
     offenders: list[str] = []  # the dead and duplicate cells' equations, for whoever chases them
     seen: dict[str, people.Seen] = {}  # the last nine, by genome
 
@@ -149,6 +154,9 @@ def run(job: Job) -> dict:
             perceived.append(viewer.perceived(person, cell, goal))
         seen = now
         closest.append(min(yardstick))
+        if k == EQUATIONS_AT:  # what the person reads, and what the GPU computes, of the nine
+            chars = [len(shown_text(i.genome)) for i in state.shown]
+            ops = [glsl.operations(glsl.displacement_function(shown_genome(i.genome))) for i in state.shown]
         if k == job.picks:
             break
         choice = person.choose(perceived, user)
@@ -163,6 +171,7 @@ def run(job: Job) -> dict:
         "target": job.target["name"], "kind": job.target["kind"], "mode": target.mode, "seed": job.seed,
         "closest": closest, "dead": dead_cells, "duplicates": duplicates, "cells": cells,
         "seconds": seconds, "steps": job.picks + 1, "best": genome_text(best), "offenders": offenders,
+        "chars": chars, "ops": ops,
     }  # fmt: skip
 
 
@@ -225,6 +234,29 @@ def goals(results: list[dict], orders: dict[str, list], picks: int, config: str 
     return "\n".join(lines)
 
 
+def shown_genome(genome: Genome) -> Genome:
+    """The genome as the API shows and exports it (api/evolutions.py: simplified)."""
+    return simplify_genome(genome)
+
+
+def shown_text(genome: Genome) -> str:
+    return genome_text(shown_genome(genome))
+
+
+def equations(results: list[dict], orders: dict[str, list]) -> str:
+    """The nine shown equations' length and GLSL operations per vertex after EQUATIONS_AT picks."""
+    head = ["config", "cells", "characters, median", "max", "operations per vertex, median", "max"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for (config,), mine in _groups(results, ("config",), orders):
+        chars = [c for r in mine for c in r.get("chars", [])]
+        ops = [c for r in mine for c in r.get("ops", [])]
+        if chars:
+            row = [config, str(len(chars)), f"{np.median(chars):.0f}", str(max(chars)), f"{np.median(ops):.0f}",
+                   str(max(ops))]  # fmt: skip
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def _names(text: str, known, what: str, parser) -> list[str]:
     chosen = list(known) if text == "all" else [n for n in text.split(",") if n]
     unknown = [n for n in chosen if n not in known]
@@ -284,6 +316,7 @@ def main() -> int:
     print(f"\nBy model:\n\n{table(results, ('model', 'config'), orders, picks)}")
     print(f"\nBy person:\n\n{table(results, ('person', 'config'), orders, picks)}")
     print(f"\nBy kind of target:\n\n{table(results, ('kind', 'config'), orders, picks)}")
+    print(f"\nThe nine shown after {EQUATIONS_AT} picks:\n\n{equations(results, orders)}")
     if "paper" in configs:
         for config in (c for c in configs if c != "paper"):
             print(f"\nGoals, {config} (ratio: median @20 / the paper's):\n\n{goals(results, orders, picks, config)}")
