@@ -82,6 +82,7 @@ class Dag:
     def __init__(self) -> None:
         self.nodes: list[tuple] = []
         self.sizes: list[int] = []
+        self.heights: list[int] = []
         self._index: dict[tuple, int] = {}
 
     def node(self, key: tuple) -> int:
@@ -91,6 +92,7 @@ class Dag:
             self.nodes.append(key)
             leaf = len(key) == 1 or key[0] == CONSTANT
             self.sizes.append(1 if leaf else 1 + sum(self.sizes[c] for c in key[1:]))
+            self.heights.append(0 if leaf else 1 + max(self.heights[c] for c in key[1:]))
         return ident
 
     def add(self, tree: Tree) -> int:
@@ -173,7 +175,7 @@ class Simplifier:
     """Simplified ids of a node table's nodes (memoised per node, so a
     population that shares subtrees simplifies each once).
 
-    ``store`` has ``nodes``, ``sizes`` and ``node(key)`` (Dag, or the engine's
+    ``store`` has ``nodes``, ``sizes``, ``heights`` and ``node(key)`` (Dag, or the engine's
     Forest); ``checker`` checks each rewrite on its points."""
 
     def __init__(self, store, checker: Checker | None = None, fixed_below: int = 0, careful: bool = False):
@@ -230,7 +232,9 @@ class Simplifier:
             except _OutOfRange:
                 result = rebuilt
             if result != rebuilt:
-                if self.store.sizes[result] > self.store.sizes[rebuilt]:
+                # Never more nodes, never taller (so never past the depth limit).
+                sizes, heights = self.store.sizes, self.store.heights
+                if sizes[result] > sizes[rebuilt] or heights[result] > heights[rebuilt]:
                     result = rebuilt
                 elif self.careful and not self.checker.agrees(rebuilt, result, exact):
                     self._reject(name, rebuilt, result)

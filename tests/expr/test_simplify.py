@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from shapebreeder.expr.numeric import Evaluator
 from shapebreeder.expr.parse import parse
 from shapebreeder.expr.simplify import Dag, Simplifier, shortest, simplify, simplify_genome
-from shapebreeder.expr.tree import Genome, size, to_text
+from shapebreeder.expr.tree import Genome, depth, size, to_text
 from strategies import trees
 
 
@@ -79,7 +79,7 @@ def fresh_points(count=400, seed=99) -> dict[str, np.ndarray]:
 @given(trees(5))
 def test_random_trees_keep_their_values_and_shrink(tree):
     simplified = simplify(tree)
-    assert size(simplified) <= size(tree)
+    assert size(simplified) <= size(tree) and depth(simplified) <= depth(tree)
     assert parse(to_text(simplified)) == simplified
     evaluator = Evaluator(fresh_points(), np.float32)
     before, after = evaluator.evaluate(tree), evaluator.evaluate(simplified)
