@@ -86,7 +86,9 @@ class _Run:
         sizes, limit = self.forest.sizes, self.params.height_limit
         # Over MAX_NODES counts as over the height limit: staticLimit's rule then
         # keeps a parent (a tree may be at most 17 high and 500 nodes big).
-        height = lambda member: max(heights[r] if sizes[r] <= MAX_NODES else limit + 1 for r in member)  # noqa: E731
+        budget = self.strategy.parsimony or MAX_NODES * self.width
+        height = lambda member: (max(heights[r] if sizes[r] <= MAX_NODES else limit + 1 for r in member)  # noqa: E731
+                                 if sum(sizes[r] for r in member) <= budget else limit + 1)  # fmt: skip
         offspring = list(parents)
         reshaped = [False] * len(offspring)
         self.changed = [False] * len(offspring)
@@ -125,8 +127,11 @@ class _Run:
         return offspring, reshaped
 
     def fits(self, member: Member, max_nodes: int = MAX_NODES) -> bool:
-        """Within the height limit and the language's node limit (tree.MAX_NODES)."""
+        """Within the height limit, the language's node limit (tree.MAX_NODES)
+        per tree, and the strategy's parsimony for all trees together."""
         heights, sizes, limit = self.forest.heights, self.forest.sizes, self.params.height_limit
+        if self.strategy.parsimony is not None and sum(sizes[r] for r in member) > self.strategy.parsimony:
+            return False
         return all(heights[r] <= limit and sizes[r] <= max_nodes for r in member)
 
     def tidy(self, members: list[Member], changed: list[bool] | None = None) -> list[Member]:
@@ -153,7 +158,11 @@ class _Run:
             return members
         self.tidy([])  # makes self._tidy
         assert self._tidy is not None
-        return [self._tidy.simplified(member) for member in members]
+        out = []
+        for member in members:
+            simplified = self._tidy.simplified(member)
+            out.append(simplified if self.fits(simplified) else member)
+        return out
 
     def fitness(
         self, members: list[Member], picks: list[Member], posterior: Posterior | None = None

@@ -166,6 +166,8 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
             else:
                 root = forest.node(("add", base, forest.node(("mul", forest.node((CONSTANT, c)), term))))
             proposals.append(pick[:component] + (root,) + pick[component + 1 :])
+    if run.strategy.parsimony is not None:
+        proposals += dropped_terms(forest, pick)
     proposals = [m for m in dict.fromkeys(run.tidy(proposals)) if run.fits(m, EXTEND_MAX_NODES)]
     if not proposals:
         return offspring
@@ -182,6 +184,31 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
         slots = rng.sample(range(len(out)), min(len(chosen), len(out)))
     for slot, member in zip(slots, chosen):
         out[int(slot)] = member
+    return out
+
+
+def dropped_terms(forest, pick: Member) -> list[Member]:
+    """The pick with one term of one tree's top sum dropped (a backward step:
+    with a node budget, a shrinking path the remembered rounds may prefer)."""
+    out: list[Member] = []
+    for component, root in enumerate(pick):
+        terms: list[tuple[bool, int]] = []  # (negated, term), left to right
+        node = root
+        while forest.nodes[node][0] in ("add", "sub"):
+            name, left, right = forest.nodes[node]
+            terms.append((name == "sub", right))
+            node = left
+        terms.append((False, node))
+        terms.reverse()
+        if len(terms) < 2:
+            continue
+        for drop in range(len(terms)):
+            kept = [t for k, t in enumerate(terms) if k != drop]
+            negated, first = kept[0]
+            tree = forest.node(("neg", first)) if negated else first
+            for negated, term in kept[1:]:
+                tree = forest.node(("sub" if negated else "add", tree, term))
+            out.append(pick[:component] + (tree,) + pick[component + 1 :])
     return out
 
 

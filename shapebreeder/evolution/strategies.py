@@ -46,6 +46,10 @@ class Strategy:
       paper).
     - ``additive``: offspring that add a small term to the pick (engine.extend),
       its sign and size chosen by the remembered rounds.
+    - ``parsimony``: the most nodes an individual's trees may have together
+      (None: only the language's limit per tree); offspring over it keep their
+      parent's place, additive steps over it are not offered, and additive
+      steps also offer the pick with one of its terms dropped.
     """
 
     samples: str = "grid"
@@ -59,6 +63,7 @@ class Strategy:
     digits: int | None = None
     bred_share: float = 1.0
     additive: bool = False
+    parsimony: int | None = None
 
     def with_(self, **changes) -> "Strategy":
         return replace(self, **changes)
