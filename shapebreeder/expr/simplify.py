@@ -188,6 +188,7 @@ class Simplifier:
         self.checker = checker if checker is not None else Checker(store)
         self.fixed_below = fixed_below
         self._done: dict[tuple[int, bool], int] = {}
+        self._term_cache: dict[tuple[int, bool], tuple[list, float]] = {}
 
     # --- public -----------------------------------------------------------------
 
@@ -402,26 +403,37 @@ class Simplifier:
     # Sums: terms (coefficient, factors) and a constant.
 
     def _terms(self, ident: int, sign: float, terms: list, constant: list[float], spread: bool) -> None:
+        """Append the signed terms [coefficient, factors] of the sum ``ident``
+        (through add, sub, neg; with ``spread``, through scaled sums too) and add
+        its constant to ``constant[0]``."""
+        found = self._term_cache.get((ident, spread))
+        if found is None:
+            found = self._term_cache[(ident, spread)] = self._collect_terms(ident, spread)
+        own, offset = found
+        terms.extend([sign * coefficient, list(factors)] for coefficient, factors in own)
+        constant[0] += sign * offset
+
+    def _collect_terms(self, ident: int, spread: bool) -> tuple[list, float]:
         key = self._key(ident)
+        terms: list = []
+        constant = [0.0]
         if key[0] == CONSTANT:
-            constant[0] += sign * key[1]
-        elif key[0] == "add":
-            self._terms(key[1], sign, terms, constant, spread)
-            self._terms(key[2], sign, terms, constant, spread)
-        elif key[0] == "sub":
-            self._terms(key[1], sign, terms, constant, spread)
-            self._terms(key[2], -sign, terms, constant, spread)
+            constant[0] = key[1]
+        elif key[0] in ("add", "sub"):
+            self._terms(key[1], 1.0, terms, constant, spread)
+            self._terms(key[2], 1.0 if key[0] == "add" else -1.0, terms, constant, spread)
         elif key[0] == "neg":
-            self._terms(key[1], -sign, terms, constant, spread)
+            self._terms(key[1], -1.0, terms, constant, spread)
         else:
             factors: list[int] = []
             coefficient = self._factors(ident, factors)
             if len(factors) == 1 and self._key(factors[0])[0] in ("add", "sub") and (
                     spread or self._offset(factors[0]) is not None):  # fmt: skip
                 # c (g + d) = c g + c d: the offset joins the sum's constant.
-                self._terms(factors[0], sign * coefficient, terms, constant, spread)
-                return
-            terms.append([sign * coefficient, factors])
+                self._terms(factors[0], coefficient, terms, constant, spread)
+            else:
+                terms.append([coefficient, factors])
+        return [(c, tuple(f)) for c, f in terms], constant[0]
 
     def _offset(self, ident: int) -> float | None:
         """d if ``ident`` is g + d or g - d (d a constant, g not one)."""
@@ -447,8 +459,19 @@ class Simplifier:
         # multiply ("0.5 * (x + y)"), and distributed over them ("0.3 x + 0.6 y"
         # from "0.6 * (0.5 x + y)"), where like terms and constants may merge.
         kept = self._collected(name, a, b, False)
+        if not any(self._scaled_sum(ident) for ident in (a, b)):
+            return kept
         spread = self._collected(name, a, b, True)
         return spread if self.store.sizes[spread] <= self.store.sizes[kept] else kept
+
+    def _scaled_sum(self, ident: int) -> bool:
+        """Whether ``ident`` (through sums) has a term c * (a sum): something to spread."""
+        key = self._key(ident)
+        if key[0] in ("add", "sub"):
+            return self._scaled_sum(key[1]) or self._scaled_sum(key[2])
+        if key[0] == "neg":
+            return self._scaled_sum(key[1])
+        return key[0] == "mul" and any(self._key(c)[0] in ("add", "sub") for c in key[1:])
 
     def _collected(self, name: str, a: int, b: int, spread: bool) -> int:
         terms: list = []
@@ -489,7 +512,8 @@ class Simplifier:
                         out.append(None)
                 else:
                     out.append([coefficient, factors])
-            inner = self._simplify(self._build_sum(inside, 0.0), False)
+            # The rests are collected terms already: factor them further, no need to flatten again.
+            inner = self._build_sum(self._factor_out(inside), 0.0)
             factors = []
             coefficient = self._factors(inner, factors)
             out[first] = [coefficient, [best, *factors]]
