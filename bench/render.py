@@ -19,9 +19,12 @@ the default model (the human):
 (d) "Next generation" to the new nine on screen, split into the request, the shader
     compile and the first frame (the page's own performance.now() marks, exposed
     as window.__shapebreeder.timings).
+(e) with ``--generations N``: the grid with the nine of a second evolution (seed 1
+    too) bred N generations by a seeded person picking at random, against (c) at
+    generation 0: trees grow with the picks, and so does the vertex shader's work.
 
 The machine may be shared: each figure is the median of a few rounds, and the
-rounds alternate (a), (b), (c) so that a change in load hits all three alike.
+rounds alternate (a), (b), (c) (and (e)) so that a change in load hits all three alike.
 The server serves only / and /assets/, so bench.html (built beside index.html) is
 handed to the browser from disk by Playwright; its scripts come from the server.
 """
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import random
 import re
 import socket
 import statistics
@@ -101,6 +105,23 @@ def create_evolution(url: str) -> str:
         return json.load(response)["id"]
 
 
+def api(url: str, method: str, path: str, body: dict | None = None) -> dict:
+    request = urllib.request.Request(url + path, method=method, data=None if body is None else json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})  # fmt: skip
+    with urllib.request.urlopen(request, timeout=120) as response:
+        return json.load(response)
+
+
+def breed(url: str, evolution_id: str, generations: int, seed: int = 1) -> None:
+    """Step the evolution ``generations`` times, one generation per step, each
+    time picking one of the nine at random (a seeded person): its trees grow
+    with the picks as a person's do."""
+    rng = random.Random(seed)
+    for _ in range(generations):
+        shown = api(url, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+        api(url, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [rng.choice(shown)["id"]], "generations": 1})
+
+
 def trivial_nine(route) -> None:
     """Answer a GET of the evolution with each displacement made (a)'s trivial one."""
     if route.request.method != "GET":
@@ -154,17 +175,22 @@ def next_generation_timings(page, count: int) -> list[dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a smoke run: one short round")
+    parser.add_argument("--generations", type=int, default=0,
+                        help="a long run: also (e), a second evolution bred this many generations, against (c)")
     args = parser.parse_args()
     rounds, warmup, seconds, presses = (1, 1.0, 2.0, 2) if args.quick else (3, 2.0, 6.0, 10)
     for needed in (STATIC / "index.html", STATIC / "bench.html"):
         if not needed.is_file():
             sys.exit(f"{needed} is missing: run `cd web && npm run build`")
 
-    figures: dict[str, list[float]] = {"plain": [], "app": [], "app_own": []}
+    figures: dict[str, list[float]] = {"plain": [], "app": [], "app_own": [], "long": []}
     with tempfile.TemporaryDirectory() as folder:
         server, url = start_server(Path(folder))
         try:
             evolution_id = create_evolution(url)
+            long_id = create_evolution(url) if args.generations else None
+            if long_id is not None:
+                breed(url, long_id, args.generations)
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 probe = app_page(browser, url, evolution_id)
@@ -185,6 +211,10 @@ def main() -> None:
                     page = app_page(browser, url, evolution_id)
                     figures["app_own"].append(fps(page, "__shapebreeder", warmup, seconds))
                     page.close()
+                    if long_id is not None:
+                        page = app_page(browser, url, long_id)
+                        figures["long"].append(fps(page, "__shapebreeder", warmup, seconds))
+                        page.close()
                 page = app_page(browser, url, evolution_id)
                 timings = next_generation_timings(page, presses)
                 page.close()
@@ -201,6 +231,10 @@ def main() -> None:
     print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s")
     print(f"    ratio (b) / (a): {ratio:5.2f}   target >= {RATIO_TARGET}: {'met' if ratio >= RATIO_TARGET else 'NOT MET'}")
     print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s   ({own / plain:4.2f} of (a))")
+    if figures["long"]:
+        long = statistics.median(figures["long"])
+        print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s   "
+              f"({long / own:4.2f} of (c) at generation 0; target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'})")
     print(f"(d) Next generation to the new nine on screen, {len(timings)} presses, ms (median, min-max):")
     for phase in ("request", "compile", "frame", "total"):
         values = [t[phase] for t in timings]
