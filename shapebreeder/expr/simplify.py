@@ -512,8 +512,7 @@ class Simplifier:
                         out.append(None)
                 else:
                     out.append([coefficient, factors])
-            # The rests are collected terms already: factor them further, no need to flatten again.
-            inner = self._build_sum(self._factor_out(inside), 0.0)
+            inner = self._simplify(self._build_sum(inside, 0.0), False)
             factors = []
             coefficient = self._factors(inner, factors)
             out[first] = [coefficient, [best, *factors]]
