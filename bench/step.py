@@ -215,6 +215,30 @@ def engine_breakdown(state: State, repeats: int, model=None) -> dict:
     return {"step": whole, "evaluation": best_of(repeats, evaluation), "variation": best_of(repeats, variation)}
 
 
+def simplification_share(state: State, mesh, repeats: int) -> float:
+    """The share of a guided step spent tidying and simplifying the new members
+    (engine._Run.simplify), over ``repeats`` steps timed whole and in part."""
+    spent = [0.0]
+    simplify = _Run.simplify
+
+    def timed(run, members):
+        began = time.perf_counter()
+        try:
+            return simplify(run, members)
+        finally:
+            spent[0] += time.perf_counter() - began
+
+    _Run.simplify = timed
+    try:
+        began = time.perf_counter()
+        for _ in range(repeats):
+            step(state, [state.shown_ids[1]], model=mesh)
+        whole = time.perf_counter() - began
+    finally:
+        _Run.simplify = simplify
+    return spent[0] / whole
+
+
 def human():
     from shapebreeder import meshes
 
@@ -259,6 +283,8 @@ def main() -> int:
     guided_ratio = proto["step"] / guided_step
     print(f"{'guided step (human model)':28}{proto['step'] * 1e3:10.1f}ms{guided_step * 1e3:10.2f}ms"
           f"{guided_ratio:9.0f}x")  # fmt: skip
+    share = simplification_share(guided, mesh, repeats)
+    print(f"{'  of it, simplification':28}{'':>12}{share * guided_step * 1e3:10.2f}ms{share:9.0%}  (target <= 10 %)")
 
     # The default as the API runs it: Params' defaults (guided, population 300).
     default = evolved_state(300, growth, fitness="guided", model=mesh)
