@@ -153,7 +153,7 @@ def test_each_shown_individual_says_where_it_reaches(client):
     history = client.get(f"/api/evolutions/{body['id']}/generations/0").get_json()
     assert [i["extent"] for i in history["shown"]] == boxes
     assert all(i["extent"] is not None for i in stepped["shown"])
-    shifted = [box for box, ind in zip(boxes, body["shown"]) if ind["text"] == "30.0"]
+    shifted = [box for box, ind in zip(boxes, body["shown"]) if ind["text"] == "30"]  # whole numbers print without ".0"
     assert shifted, [i["text"] for i in body["shown"]]
     # The human is 10 tall (y): its box shifted by 3 on every axis.
     assert 7 < shifted[0]["high"][1] < 8.5 and -2.5 < shifted[0]["low"][1] < -1
