@@ -69,10 +69,15 @@ class Strategy:
         return replace(self, **changes)
 
 
+# The guided strategy's node budget per individual (all trees together): about 110
+# characters of equation at most 145 after 20 picks, with no loss in how close the
+# simulated person gets (bench/simulated_user.py; docs/evolution.md).
+PARSIMONY = 36
+
 PAPER = Strategy()
 GUIDED = Strategy(
     samples="loop", showcase="diverse", fine_mutation=True, adaptive_step=True, fit_constants=True,
-    visible_start=True, history=6, digits=3, bred_share=0.5, additive=True,
+    visible_start=True, history=6, digits=3, bred_share=0.5, additive=True, parsimony=PARSIMONY,
 )  # fmt: skip
 
 STRATEGIES: dict[str, Strategy] = {

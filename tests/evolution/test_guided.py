@@ -332,3 +332,24 @@ def test_the_first_generation_is_tidy_already(model):
                     children = [state.forest.nodes[c] for c in key[1:]]
                     assert not all(c[0] == "#" for c in children), state.forest.tree(root)  # folded
                     stack.extend(key[1:])
+
+
+def test_dropping_a_term_offers_the_pick_without_each_of_its_terms():
+    from shapebreeder.evolution.forest import Forest
+    from shapebreeder.evolution.proposals import dropped_terms
+    from shapebreeder.expr.tree import to_text
+
+    forest = Forest()
+    pick = (forest.add(parse("sin(x) + 0.3 * y - z")), forest.add(parse("cos(t)")))
+    texts = [tuple(to_text(forest.tree(r)) for r in member) for member in dropped_terms(forest, pick)]
+    assert texts == [("0.3 * y - z", "cos(t)"), ("sin(x) - z", "cos(t)"), ("sin(x) + 0.3 * y", "cos(t)")]
+
+
+def test_parsimony_keeps_bred_members_within_the_budget(model):
+    strategy = GUIDED.with_(parsimony=20)
+    state = start(guided_params(seed=3), model=model, strategy=strategy)
+    for k in range(6):
+        state = step(state, [state.shown_ids[k % 3]], model=model, strategy=strategy)
+    sizes = [sum(state.forest.sizes[r] for r in member) for member in state.members]
+    # Bred offspring keep within it; only what came in over it (fresh, and copies of such) may not.
+    assert sorted(sizes)[len(sizes) // 2] <= 20 and state.generation == 6
