@@ -69,11 +69,12 @@ PEOPLE = {
 @dataclass
 class Seen:
     """One genome as the person sees it: displacements (times, points, 3),
-    clamped and unclamped, and whether finite everywhere."""
+    clamped and unclamped, and whether finite everywhere; whether dead, once asked."""
 
     clamped: np.ndarray
     raw: np.ndarray
     finite: bool
+    is_dead: bool | None = None
 
 
 class Viewer:
@@ -96,7 +97,7 @@ class Viewer:
             )  # fmt: skip
             finite = all(bool(np.isfinite(evaluator.evaluate(tree)).all()) for tree in genome.trees)
         raw = np.broadcast_to(raw, (len(TIMES), len(self.points), 3))
-        clamped = np.clip(raw, -self.max_displacement, self.max_displacement)
+        clamped = np.ascontiguousarray(np.clip(raw, -self.max_displacement, self.max_displacement))
         return Seen(clamped, np.clip(raw, -UNCLAMPED_CAP, UNCLAMPED_CAP).astype(np.float64), finite)
 
     # --- distances -------------------------------------------------------------------
@@ -104,14 +105,16 @@ class Viewer:
     def rms(self, field: np.ndarray, times=None) -> float:
         """Area-weighted root mean square length of displacement vectors (times, points, 3)."""
         part = field if times is None else field[list(times)]
-        squares = np.einsum("tpc,tpc->p", part.astype(np.float64), part.astype(np.float64)) / len(part)
-        return float(np.sqrt(squares @ self.weights))
+        squares = np.einsum("tpc,tpc->p", part, part) / len(part)
+        return float(np.sqrt(max(float(squares @ self.weights), 0.0)))
 
     def share_apart(self, a: np.ndarray, b: np.ndarray, step: float, times=None) -> np.ndarray:
         """At each time, the share of the surface where a and b differ by more than
         ``step`` (largest component)."""
         difference = np.abs(a - b) if times is None else np.abs(a[list(times)] - b[list(times)])
-        return (difference.max(axis=2) > step).astype(np.float64) @ self.weights
+        # Three comparisons, not a reduction over an axis of three (numpy's is slow there).
+        apart = (difference[..., 0] > step) | (difference[..., 1] > step) | (difference[..., 2] > step)
+        return apart.astype(np.float32) @ self.weights.astype(np.float32)
 
     def yardstick(self, cell: Seen, target: Seen) -> float:
         """The benchmark's one measure (whatever the person): clamped RMS
@@ -138,11 +141,11 @@ class Viewer:
         SURFACE_SHARE of the surface strays by more than VISIBLE from that time's
         weighted mean displacement (a rigid translation of the whole model, static
         or moving)."""
-        if not cell.finite:
-            return True
-        field = cell.clamped.astype(np.float64)
-        mean = np.einsum("tpc,p->tc", field, self.weights)[:, None, :]
-        return bool((self.share_apart(field, np.broadcast_to(mean, field.shape), VISIBLE) < SURFACE_SHARE).all())
+        if cell.is_dead is None:
+            field = cell.clamped
+            mean = np.einsum("tpc,p->tc", field, self.weights.astype(np.float32))[:, None, :]
+            cell.is_dead = not cell.finite or bool((self.share_apart(field, mean, VISIBLE) < SURFACE_SHARE).all())
+        return cell.is_dead
 
     def duplicate(self, a: Seen, b: Seen) -> bool:
         """Less than SURFACE_SHARE of the surface apart by more than VISIBLE, at every time."""
