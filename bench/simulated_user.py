@@ -36,6 +36,7 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_name, "1")
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import json  # noqa: E402
 import multiprocessing  # noqa: E402
 import random  # noqa: E402
@@ -89,6 +90,10 @@ for _name, _changes in _STEPS:
     CONFIGS[_name] = (PAPER_RUN, _strategy)
 CONFIGS["+population 300"] = ({"population": 300}, _strategy)
 CONFIGS["guided"] = ({}, None)  # the defaults: fitness guided, population 300
+# The default with the engine's samples strided by index, not spread by area (the
+# model without its vertices' areas, as before issue 11).
+CONFIGS["guided-by-index"] = ({}, None)
+BY_INDEX = {"guided-by-index"}
 ABLATION = ("paper", *(name for name, _ in _STEPS), "+population 300")
 DEFAULT_CONFIGS = ("paper", "guided")
 
@@ -120,6 +125,8 @@ def run(job: Job) -> dict:
     """One simulated person chasing one target: the closest shown (by the
     yardstick) after each pick, and the cells that break the issue's rules."""
     mesh, viewer = model(job.model)
+    if job.config in BY_INDEX:
+        mesh = dataclasses.replace(mesh, areas=None)
     person = people.PEOPLE[job.person]
     settings, strategy = CONFIGS[job.config]
     target = validate_genome(job.target["genome"])

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from shapebreeder import meshes
+from shapebreeder.meshes import vertex_areas  # noqa: F401  (the bench's tests call it here too)
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "shapebreeder" / "models"
@@ -64,22 +65,12 @@ def engine_mesh(model: str | Path) -> meshes.Mesh:
     return meshes.fitness_mesh(path_of(model).read_text())
 
 
-def vertex_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Each vertex's share of the surface: a third of each adjacent triangle's area."""
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    out = np.zeros(len(vertices))
-    for k in range(3):
-        np.add.at(out, faces[:, k], area / 3)
-    return out
-
-
 def surface(model: str | Path, points: int = POINTS) -> Surface:
     """What the person judges on: points spread over ``model`` by area (see the module)."""
     import json
 
     mesh = meshes.normalise(meshes.parse_model(json.loads(path_of(model).read_text())))
-    areas = vertex_areas(mesh.vertices, mesh.faces)
+    areas = mesh.areas
     normals = mesh.normals
     if mesh.vertex_count <= points:
         chosen = np.flatnonzero(areas > 0)

@@ -28,11 +28,15 @@ class InvalidModel(ValueError):
 
 @dataclass(frozen=True)
 class Mesh:
-    """Vertices (N, 3), optional normals (N, 3) and triangle indices (M, 3), all geometries merged."""
+    """Vertices (N, 3), optional normals (N, 3) and triangle indices (M, 3), all
+    geometries merged; ``areas`` (N,): each vertex's share of the surface (a third
+    of each adjacent triangle's area), kept when ``subsample`` drops the faces, so
+    fitness can sample the surface by area rather than by index."""
 
     vertices: np.ndarray
     normals: np.ndarray | None
     faces: np.ndarray
+    areas: np.ndarray | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -180,7 +184,17 @@ def normalise(mesh: Mesh) -> Mesh:
     centre, scale = normalisation(mesh)
     vertices = (mesh.vertices - np.array(centre)) * scale
     normals = mesh.normals if mesh.normals is not None else vertex_normals(vertices, mesh.faces)
-    return Mesh(vertices, normals, mesh.faces)
+    return Mesh(vertices, normals, mesh.faces, vertex_areas(vertices, mesh.faces))
+
+
+def vertex_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Each vertex's share of the surface: a third of each adjacent triangle's area."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    third = np.linalg.norm(np.cross(b - a, c - a), axis=1) / 6
+    areas = np.zeros(len(vertices))
+    for i in range(3):
+        np.add.at(areas, faces[:, i], third)
+    return areas
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -206,4 +220,5 @@ def subsample(mesh: Mesh, limit: int = 10_000) -> Mesh:
         return mesh
     chosen = np.linspace(0, mesh.vertex_count - 1, limit).round().astype(np.int64)
     normals = mesh.normals[chosen] if mesh.normals is not None else None
-    return Mesh(mesh.vertices[chosen], normals, np.zeros((0, 3), dtype=np.int64))
+    areas = mesh.areas[chosen] if mesh.areas is not None else None
+    return Mesh(mesh.vertices[chosen], normals, np.zeros((0, 3), dtype=np.int64), areas)

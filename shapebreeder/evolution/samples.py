@@ -59,15 +59,17 @@ def paper_grid() -> Samples:
 
 
 def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SAMPLES) -> Samples:
-    """A model's vertices (every k-th, so at most ``max_samples`` points in all)
-    at each of ``times``; normals along, for mode ``normal``."""
+    """A model's vertices (at most ``max_samples`` points in all) at each of
+    ``times``; normals along, for mode ``normal``.  Vertices are spread over the
+    surface by area when the model knows its vertices' areas (``meshes.Mesh``):
+    dense regions (a face, the hands) do not outweigh the rest of the shape, as
+    they do not for a person looking at it; else evenly by index."""
     vertices = np.asarray(model.vertices, dtype=DTYPE).reshape(-1, 3)
     normals = getattr(model, "normals", None)
     if len(vertices) == 0:
         return paper_grid()
     limit = max(1, max_samples // len(times))
-    # Evenly strided indices: deterministic, and spread over the whole mesh.
-    index = np.unique(np.linspace(0, len(vertices) - 1, min(limit, len(vertices))).astype(np.int64))
+    index = by_area(getattr(model, "areas", None), len(vertices), limit)
     chosen = vertices[index]
     t = np.asarray(times, dtype=DTYPE).reshape(1, -1)
     variables = {name: chosen[:, k : k + 1] for k, name in enumerate(VARIABLES[:3])}
@@ -76,6 +78,19 @@ def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SA
     if normals is not None:
         unit = np.asarray(normals, dtype=DTYPE).reshape(-1, 3)[index][:, None, :]
     return Samples(variables, (len(index), len(times)), unit)
+
+
+def by_area(areas: np.ndarray | None, count: int, limit: int) -> np.ndarray:
+    """At most ``limit`` of ``count`` vertex indices, deterministic and spread over
+    the mesh: systematic sampling along the vertices' cumulative area (a vertex
+    is drawn once however large its share), or evenly strided without areas."""
+    if areas is None or len(areas) != count or not np.isfinite(areas).all() or float(np.sum(areas)) <= 0:
+        return np.unique(np.linspace(0, count - 1, min(limit, count)).astype(np.int64))
+    if count <= limit:
+        return np.flatnonzero(np.asarray(areas) > 0) if np.any(np.asarray(areas) > 0) else np.arange(count)
+    cumulative = np.cumsum(np.asarray(areas, dtype=np.float64))
+    marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
+    return np.unique(np.minimum(np.searchsorted(cumulative, marks), count - 1))
 
 
 def samples_for(strategy: Strategy, model: Any = None) -> Samples:

@@ -152,3 +152,24 @@ def test_the_functions_used_are_the_tables():
         for name, primitive in PRIMITIVES.items():
             args = (a, b)[: primitive.arity]
             np.testing.assert_array_equal(_FUNCTIONS[name](*args), primitive.numpy(*args), err_msg=name)
+
+
+def test_model_samples_spread_over_the_surface_by_area():
+    from shapebreeder import meshes
+    from shapebreeder.evolution.samples import by_area, model_samples
+
+    # A strip along x: the left half cut into 90 columns of vertices, the right half
+    # into 10. By index nine samples in ten land on the left; by area half do.
+    xs = np.concatenate([np.linspace(-5, 0, 91)[:-1], np.linspace(0, 5, 11)])
+    vertices = np.array([(x, y, 0.0) for x in xs for y in (0.0, 1.0)])
+    faces = [(2 * k, 2 * k + 2, 2 * k + 1) for k in range(len(xs) - 1)]
+    faces += [(2 * k + 1, 2 * k + 2, 2 * k + 3) for k in range(len(xs) - 1)]
+    mesh = meshes.normalise(meshes.Mesh(vertices, None, np.array(faces)))
+    assert mesh.areas.sum() == pytest.approx(10.0, rel=1e-6)  # normalised: 10 x 1 units
+    chosen = model_samples(mesh, (0.0,), 40).variables["x"][:, 0]
+    assert 0.4 <= float(np.mean(chosen < 0)) <= 0.6
+    strided = model_samples(meshes.Mesh(mesh.vertices, mesh.normals, mesh.faces), (0.0,), 40)
+    assert float(np.mean(strided.variables["x"][:, 0] < 0)) > 0.8
+    assert np.array_equal(by_area(mesh.areas, len(xs) * 2, 40), by_area(mesh.areas, len(xs) * 2, 40))
+    kept = meshes.subsample(mesh, 50)
+    assert kept.areas is not None and len(kept.areas) == kept.vertex_count == 50
