@@ -224,7 +224,10 @@ def goals(results: list[dict], orders: dict[str, list], picks: int, config: str 
     """The issue's goals, model by model and person by person: ``config`` against the paper."""
     head = ["model", "person", "runs", "paper @20", f"{config} @20", "ratio", "<0.3 by 10", f"<0.3 by {picks}", "met"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for (name, person), mine in _groups(results, ("model", "person"), orders):
+    rows = list(_groups(results, ("model", "person"), orders))
+    if len(orders["person"]) > 1:  # and each model over every person
+        rows += [((name, "every person"), mine) for (name,), mine in _groups(results, ("model",), orders)]
+    for (name, person), mine in rows:
         ours = [r for r in mine if r["config"] == config]
         paper = [r for r in mine if r["config"] == "paper"]
         if not ours:
@@ -264,6 +267,19 @@ def equations(results: list[dict], orders: dict[str, list]) -> str:
     return "\n".join(lines)
 
 
+class _Serial:
+    """The pool's imap_unordered in this process."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *_):
+        return False
+
+    def imap_unordered(self, function, jobs, chunksize=1):
+        return map(function, jobs)
+
+
 def _names(text: str, known, what: str, parser) -> list[str]:
     chosen = list(known) if text == "all" else [n for n in text.split(",") if n]
     unknown = [n for n in chosen if n not in known]
@@ -285,10 +301,21 @@ def main() -> int:
     parser.add_argument("--targets-per-mode", type=int, help=f"random targets per mode (default {TARGETS_PER_MODE})")
     parser.add_argument("--figure-7", type=int, help=f"Figure 7 targets (default {FIGURE_7_COUNT})")
     parser.add_argument("--seeds", type=int, default=1, help="runs per target and person (default 1)")
+    parser.add_argument("--people-per-target", type=int,
+                        help="each target chased by this many of the people, in turn (default: every one)")
     parser.add_argument("--picks", type=int, default=PICKS)
-    parser.add_argument("--json", help="also write every run's result to this file")
+    parser.add_argument("--json", help="also write every run's result to this file (and, as they come, to FILEl)")
+    parser.add_argument("--tables", help="only print the tables of the results in this file (--json's, or its l)")
     parser.add_argument("--kinds", help="only these kinds of target, comma-separated: " + ", ".join(targets.KINDS))
     args = parser.parse_args()
+    if args.tables:
+        text = Path(args.tables).read_text()
+        results = json.loads(text) if args.tables.endswith(".json") else [json.loads(x) for x in text.splitlines() if x]
+        _print_tables(results, args, [c for c in CONFIGS if any(r["config"] == c for r in results)],
+                      [m for m in surfaces.MODELS if any(r["model"] == m for r in results)],
+                      [p for p in people.PEOPLE if any(r["person"] == p for r in results)],
+                      max(len(r["closest"]) for r in results) - 1)  # fmt: skip
+        return 0
     configs = list(ABLATION) if args.ablation else _names(args.configs, CONFIGS, "configuration", parser)
     models = _names(args.models, surfaces.MODELS, "model", parser)
     persons = _names(args.people, people.PEOPLE, "person", parser)
@@ -304,7 +331,8 @@ def main() -> int:
         for k, target in enumerate(chosen):
             if target["kind"] not in kinds:  # after numbering: each run keeps its seed from the whole set
                 continue
-            for p, person in enumerate(persons):
+            share = len(persons) if args.people_per_target is None else min(args.people_per_target, len(persons))
+            for person in (persons[(k + j) % len(persons)] for j in range(share)):
                 for s in range(args.seeds):
                     seed = targets.run_seed(args.split, k, s * len(people.PEOPLE) + list(people.PEOPLE).index(person))
                     jobs += [Job(c, name, person, args.split, target, seed, picks) for c in configs]
@@ -313,13 +341,28 @@ def main() -> int:
     began = time.perf_counter()
     # The longest runs first, so that the pool does not end on one of them.
     jobs.sort(key=lambda j: j.config == "paper")
-    if args.processes > 1:
-        with multiprocessing.get_context("fork").Pool(args.processes) as pool:
-            results = list(pool.imap_unordered(run, jobs, chunksize=1))
-    else:
-        results = [run(job) for job in jobs]
+    results = []
+    # Each run's result as it comes (one JSON a line), so that a run cut short still says something.
+    lines = open(args.json + "l", "w") if args.json else None  # noqa: SIM115
+    with multiprocessing.get_context("fork").Pool(args.processes) if args.processes > 1 else _Serial() as pool:
+        for result in pool.imap_unordered(run, jobs, chunksize=1):
+            results.append(result)
+            if lines:
+                lines.write(json.dumps(result) + "\n")
+                lines.flush()
+    if lines:
+        lines.close()
+    _print_tables(results, args, configs, models, persons, picks)
+    print(f"\n{time.perf_counter() - began:.0f} s in all")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+def _print_tables(results, args, configs, models, persons, picks) -> None:
     orders = {"config": configs, "model": models, "person": persons, "kind": list(targets.KINDS)}
-    print(f"\nAll runs ({args.split} split):\n\n{table(results, ('config',), orders, picks)}")
+    split = sorted({r["split"] for r in results})
+    print(f"\nAll runs ({', '.join(split)} split):\n\n{table(results, ('config',), orders, picks)}")
     print(f"\nBy model:\n\n{table(results, ('model', 'config'), orders, picks)}")
     print(f"\nBy person:\n\n{table(results, ('person', 'config'), orders, picks)}")
     print(f"\nBy kind of target:\n\n{table(results, ('kind', 'config'), orders, picks)}")
@@ -327,10 +370,6 @@ def main() -> int:
     if "paper" in configs:
         for config in (c for c in configs if c != "paper"):
             print(f"\nGoals, {config} (ratio: median @20 / the paper's):\n\n{goals(results, orders, picks, config)}")
-    print(f"\n{time.perf_counter() - began:.0f} s in all")
-    if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=1))
-    return 0
 
 
 if __name__ == "__main__":
