@@ -335,12 +335,19 @@ def main() -> int:
             for person in (persons[(k + j) % len(persons)] for j in range(share)):
                 for s in range(args.seeds):
                     seed = targets.run_seed(args.split, k, s * len(people.PEOPLE) + list(people.PEOPLE).index(person))
-                    jobs += [Job(c, name, person, args.split, target, seed, picks) for c in configs]
+                    order = (k, s, persons.index(person), models.index(name))
+                    jobs += [(order + (n,), Job(c, name, person, args.split, target, seed, picks))
+                             for n, c in enumerate(configs)]
     print(f"split {args.split}: {len(models)} model(s) x {len(persons)} person(s) x {len(configs)} configuration(s), "
           f"{len(jobs)} runs, {picks} picks each, {args.processes} processes")  # fmt: skip
     began = time.perf_counter()
-    # The longest runs first, so that the pool does not end on one of them.
-    jobs.sort(key=lambda j: j.config == "paper")
+    # In a fixed random order of (model, target, person), each one's configurations
+    # side by side: a run cut short has compared the configurations on a random
+    # part of the set.
+    triples = sorted({order[:-1] for order, _ in jobs})
+    random.Random(0).shuffle(triples)
+    rank = {triple: n for n, triple in enumerate(triples)}
+    jobs = [job for _, job in sorted(jobs, key=lambda pair: (rank[pair[0][:-1]], pair[0][-1]))]
     results = []
     # Each run's result as it comes (one JSON a line), so that a run cut short still says something.
     lines = open(args.json + "l", "w") if args.json else None  # noqa: SIM115
