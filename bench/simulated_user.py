@@ -267,6 +267,17 @@ def equations(results: list[dict], orders: dict[str, list]) -> str:
     return "\n".join(lines)
 
 
+def complete(results: list[dict]) -> list[dict]:
+    """The runs of the (model, target, person, seed) that every configuration of
+    ``results`` ran (a run cut short compares like with like)."""
+    configs = {r["config"] for r in results}
+    key = lambda r: (r["model"], r["target"], r["person"], r["seed"])  # noqa: E731
+    done: dict[tuple, set] = {}
+    for r in results:
+        done.setdefault(key(r), set()).add(r["config"])
+    return [r for r in results if done[key(r)] == configs]
+
+
 class _Serial:
     """The pool's imap_unordered in this process."""
 
@@ -311,6 +322,7 @@ def main() -> int:
     if args.tables:
         text = Path(args.tables).read_text()
         results = json.loads(text) if args.tables.endswith(".json") else [json.loads(x) for x in text.splitlines() if x]
+        results = complete(results)
         _print_tables(results, args, [c for c in CONFIGS if any(r["config"] == c for r in results)],
                       [m for m in surfaces.MODELS if any(r["model"] == m for r in results)],
                       [p for p in people.PEOPLE if any(r["person"] == p for r in results)],
