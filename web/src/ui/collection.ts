@@ -13,7 +13,6 @@ import type { ApiClient, Evolution, ExportSource, Genome, Individual, Perturbati
 import type { Breeding } from '../data/breeding';
 import type { Grid } from '../rendering/grid';
 import { ModelStage } from '../rendering/modelStage';
-import { GIF_DEFAULTS, WEBM_DEFAULTS, recordGif, recordWebm } from '../rendering/loopRecorder';
 import type { RecordOptions } from '../rendering/loopRecorder';
 import { OffscreenView } from '../rendering/offscreen';
 import { Ownership, genomeAs, genomeKey } from '../data/ownership';
@@ -349,6 +348,8 @@ export class Collection {
         grid.render();
       },
     };
+    // The encoders load only when a loop is recorded (they are not needed to breed).
+    const { GIF_DEFAULTS, WEBM_DEFAULTS, recordGif, recordWebm } = await import('../rendering/loopRecorder');
     const options = { ...(format === 'webm' ? WEBM_DEFAULTS : GIF_DEFAULTS), ...this.recordingOverride,
       progress: (done: number, total: number) => progress(`Recording frame ${done} of ${total}…`) }; // prettier-ignore
     try {
