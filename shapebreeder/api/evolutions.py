@@ -25,6 +25,7 @@ from .schemas import (
     CreateEvolutionIn,
     EvolutionOut,
     ExtentOut,
+    GenerationNumbersOut,
     GenerationOut,
     IndividualOut,
     SeedIn,
@@ -159,6 +160,12 @@ def add_seed(evolution_id: str, body: SeedIn):
     shown = [individual_json(i) for i in state.shown]
     store.replace_current(database(), evolution_id, record.version, record.generation, shown, state.to_json())
     return evolution_out(store.load(database(), evolution_id))
+
+
+@endpoint(bp, "GET", "/evolutions/<token:evolution_id>/generations", "Which generations the history holds",
+          response=GenerationNumbersOut, errors=(404,))
+def generation_numbers(evolution_id: str):
+    return GenerationNumbersOut(evolution_id=evolution_id, numbers=store.generation_numbers(database(), evolution_id))
 
 
 @endpoint(bp, "GET", "/evolutions/<token:evolution_id>/generations/<id:number>", "One generation of the history",

@@ -248,6 +248,13 @@ class GenerationOut(BaseModel):
     created_at: datetime
 
 
+class GenerationNumbersOut(BaseModel):
+    evolution_id: str
+    numbers: list[int] = Field(description=(
+        "the generations this evolution holds, oldest first: a step of many generations keeps "
+        "only its last, and a branch holds its history from the generation it was made at"))
+
+
 class CreateEvolutionIn(Strict):
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
         {}, {"params": {"population": 30, "seed": 1}},

@@ -158,6 +158,17 @@ def _state_of(connection, evolution_id: str, number: int, blob: bytes, base: int
     return state
 
 
+def generation_numbers(database: Database, evolution_id: str) -> list[int]:
+    """The numbers of the generations an evolution holds, oldest first (a step of many
+    generations keeps only its last; a branch holds its history from the fork on)."""
+    with database.session() as session:
+        if session.get(Evolution, evolution_id) is None:
+            raise NotFound("evolution", evolution_id)
+        rows = session.connection().execute(
+            select(_GENERATIONS.c.number).where(_GENERATIONS.c.evolution_id == evolution_id).order_by(_GENERATIONS.c.number))
+        return [row.number for row in rows]
+
+
 # Statements with bound parameters, built once: values passed as parameters are not
 # walked as SQL expressions (that walk cost more than the SQLite write itself).
 _BUMP = (

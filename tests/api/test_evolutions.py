@@ -157,3 +157,17 @@ def test_each_shown_individual_says_where_it_reaches(client):
     assert shifted, [i["text"] for i in body["shown"]]
     # The human is 10 tall (y): its box shifted by 3 on every axis.
     assert 7 < shifted[0]["high"][1] < 8.5 and -2.5 < shifted[0]["low"][1] < -1
+
+
+def test_the_history_says_which_generations_it_holds(client):
+    body = start(client, seed=5, population=20)
+    picks = [body["shown"][0]["id"]]
+    one = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": picks}).get_json()
+    client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [one["shown"][0]["id"]], "generations": 4})
+    listed = client.get(f"/api/evolutions/{body['id']}/generations")
+    assert listed.status_code == 200
+    assert listed.get_json() == {"evolution_id": body["id"], "numbers": [0, 1, 5]}
+    branch = client.post(f"/api/evolutions/{body['id']}/branches", json={"generation": 1}).get_json()
+    assert client.get(f"/api/evolutions/{branch['id']}/generations").get_json()["numbers"] == [1]
+    missing = client.get("/api/evolutions/" + "x" * 32 + "/generations")
+    assert missing.status_code == 404 and missing.content_type.startswith("application/problem+json")

@@ -95,3 +95,99 @@ def test_the_view_frames_where_the_nine_reach_and_follows_new_generations(watche
     page.keyboard.press("?")
     assert "Frame the nine" in page.locator("#help-dialog").inner_text()
     no_errors(watched)
+
+
+# --- the history strip ----------------------------------------------------------------
+
+
+def tiles(page) -> list[dict]:
+    return page.evaluate("""[...document.querySelectorAll('#history button')].map(b => ({
+        fork: b.classList.contains('history-fork'), generation: b.dataset.generation === undefined ? null : Number(b.dataset.generation),
+        evolution: b.dataset.evolution ?? null, current: b.getAttribute('aria-current') === 'step',
+        picture: b.querySelector('canvas') !== null, label: b.getAttribute('aria-label')}))""")
+
+
+def wait_pictures(page, count: int) -> None:
+    page.wait_for_function(f"() => document.querySelectorAll('#history canvas.history-picture').length >= {count}", timeout=60_000)
+
+
+def test_the_history_strip_shows_each_generations_picks_and_a_branch_as_a_fork(watched, live_server):
+    page = watched.page
+    root = api(live_server, "POST", "/api/evolutions", {"params": {**FAST, "seed": 8}})
+    current = root
+    for k in range(3):
+        picks = [current["shown"][k]["id"]] + ([current["shown"][k + 1]["id"]] if k == 1 else [])
+        current = api(live_server, "POST", f"/api/evolutions/{root['id']}/steps", {"picks": picks})
+    branch = api(live_server, "POST", f"/api/evolutions/{root['id']}/branches", {"generation": 2})
+    api(live_server, "POST", f"/api/evolutions/{branch['id']}/steps", {"picks": [branch["shown"][5]["id"]]})
+    open_evolution(page, live_server, branch["id"])
+    wait_pictures(page, 3)
+    strip = tiles(page)
+    # Oldest first: the parent's 0 and 1, the fork, the branch's 2 and its latest 3.
+    assert [t["fork"] for t in strip] == [False, False, True, False, False]
+    assert [t["generation"] for t in strip if not t["fork"]] == [0, 1, 2, 3]
+    assert [t["evolution"] for t in strip if not t["fork"]] == [root["id"]] * 2 + [branch["id"]] * 2
+    assert [t["picture"] for t in strip] == [True, True, False, True, False], "a picture per generation with picks"
+    assert strip[-1]["current"] and "latest" in strip[-1]["label"]
+    history = api(live_server, "GET", f"/api/evolutions/{root['id']}/generations/1")
+    picked = [i["text"] for i in history["shown"] if i["id"] in history["picks"]]
+    assert strip[1]["label"] == "Generation 1: picked " + "; ".join(picked)
+    assert page.locator("#history .history-more").first.text_content() == "+1"
+
+    # Pictures are drawn once: marked ones stay as they are when the strip changes.
+    page.evaluate("document.querySelectorAll('#history canvas').forEach(c => c.dataset.mark = 'kept')")
+    frames = page.evaluate("window.__shapebreeder.state().generation")
+    page.locator("#history button[data-generation='0']").click()
+    wait_idle(page)
+    assert state(page)["evolutionId"] == root["id"] and state(page)["generation"] == 0
+    strip = tiles(page)
+    assert [t["generation"] for t in strip] == [0, 1, 2, 3], "the parent's own line, no fork"
+    assert strip[0]["current"]
+    page.locator("#history button[data-generation='2']").click()
+    wait_idle(page)
+    assert state(page)["generation"] == 2 and frames == 3
+    page.goto(f"{live_server}/#/evolution/{branch['id']}")
+    wait_idle(page)
+    page.locator("#history .history-fork").click()
+    wait_idle(page)
+    assert state(page)["evolutionId"] == root["id"] and state(page)["generation"] == 3
+    no_errors(watched)
+
+
+def test_a_long_run_scrolls_and_draws_only_what_is_in_view(watched, live_server):
+    page = watched.page
+    evolution = api(live_server, "POST", "/api/evolutions", {"params": {**FAST, "seed": 9}})
+    current = evolution
+    for _ in range(40):
+        current = api(live_server, "POST", f"/api/evolutions/{evolution['id']}/steps", {"picks": [current["shown"][0]["id"]]})
+    open_evolution(page, live_server, evolution["id"])
+    wait_pictures(page, 3)
+    page.wait_for_timeout(1500)
+    scroll = page.evaluate("(() => { const h = document.getElementById('history'); return [h.scrollWidth, h.clientWidth, h.scrollLeft]; })()")
+    assert scroll[0] > scroll[1] * 2, "forty tiles do not fit: the strip scrolls"
+    assert scroll[2] >= scroll[0] - scroll[1] - 2, "scrolled to the newest, last"
+    assert len(tiles(page)) == 41
+    drawn = page.locator("#history canvas").count()
+    assert 3 <= drawn < 30, f"{drawn} pictures drawn: only those near the view"
+    page.evaluate("document.getElementById('history').scrollLeft = 0")
+    page.wait_for_function("() => document.querySelector('#history button[data-generation=\"0\"] canvas') !== null", timeout=60_000)
+    assert page.locator("#history canvas").count() > drawn
+    no_errors(watched)
+
+
+def test_a_gallery_card_shows_its_lineage(watched, live_server):
+    page = watched.page
+    genome = {"mode": "uniform", "trees": [["sin", "y"]]}
+    grand = api(live_server, "POST", "/api/perturbations", {"name": "grandparent", "genome": genome})
+    parent = api(live_server, "POST", "/api/perturbations", {"name": "parent", "genome": genome, "parent_id": grand["id"]})
+    api(live_server, "POST", "/api/perturbations", {"name": "child", "genome": genome, "parent_id": parent["id"]})
+    open_evolution(page, live_server, api(live_server, "POST", "/api/evolutions", {"params": FAST})["id"])
+    page.keyboard.press("g")
+    card = page.locator(".gallery-card", has=page.locator(".gallery-name", has_text="child")).first
+    card.wait_for()
+    lineage = card.locator(".gallery-lineage")
+    page.wait_for_function("() => [...document.querySelectorAll('.gallery-lineage')].some(l => l.querySelectorAll('.gallery-lineage-step').length === 2)")
+    steps = lineage.locator(".gallery-lineage-step")
+    assert steps.count() == 2
+    assert [steps.nth(i).get_attribute("title") for i in range(2)] == [f"#{grand['id']} grandparent", f"#{parent['id']} parent"]
+    no_errors(watched)

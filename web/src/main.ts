@@ -3,13 +3,16 @@
 // only when the clock runs or something changed.
 import './style.css';
 import { ApiClient } from './data/api';
-import type { Evolution } from './data/api';
+import type { Evolution, Individual } from './data/api';
 import { Breeding } from './data/breeding';
 import type { BreedingState, PickMemory } from './data/breeding';
-import { KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR } from './rendering/cameras';
+import { PerspectiveCamera, Vector3 } from 'three';
+import { Lineage } from './data/lineage';
+import { FIELD_OF_VIEW, KEY_ORBIT_RADIANS, KEY_ZOOM_FACTOR, framingDistance } from './rendering/cameras';
 import { AnimationClock, SPEED_MAX, SPEED_MIN } from './rendering/clock';
 import { frameOf } from './rendering/framing';
 import { Grid } from './rendering/grid';
+import { OffscreenView } from './rendering/offscreen';
 import type { GridInfo } from './rendering/grid';
 import { CELL_COUNT } from './rendering/layout';
 import type { Rect } from './rendering/layout';
@@ -19,6 +22,7 @@ import type { StepTiming } from './data/timing';
 import { CellOverlays } from './ui/cellOverlays';
 import { Collection, DIALOG_KEYS } from './ui/collection';
 import { HelpDialog } from './ui/help';
+import { HistoryStrip } from './ui/historyStrip';
 import { Panel } from './ui/panel';
 import { bindCanvasPointer } from './ui/pointer';
 import { keyBelongsToControl, matchShortcut } from './ui/shortcuts';
@@ -162,6 +166,12 @@ const collection = new Collection({
   amplitude: () => amplitude,
   redraw: () => (dirty = true),
 });
+const thumbnails = new OffscreenView(grid.renderer, grid.uniforms);
+const historyStrip = new HistoryStrip(byId('history'), {
+  lineage: new Lineage(api),
+  draw: drawThumbnail,
+  go: (id, number) => void breeding.open(id, number),
+});
 const gridButton = byId('grid-button');
 gridButton.addEventListener('click', () => setSolo(null));
 
@@ -203,6 +213,7 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
     const limit = Number(state.evolution.params['max_displacement']);
     if (Number.isFinite(limit) && limit > 0) grid.uniforms.sbMaxDisplacement.value = limit;
   }
+  if (state.evolution !== previous.evolution || state.viewing !== previous.viewing) void historyStrip.show(state.evolution, state.viewing);
   hooks.evolutionId = state.evolution?.id ?? null;
   updateHash(state, previous);
   if (state.notice !== previous.notice || state.busy !== previous.busy) showNotice(state);
@@ -334,6 +345,28 @@ function frameNine(): void {
   const { low, high } = frameOf(breeding.state.shown.map((individual) => individual.extent), grid.modelBox(), amplitude);
   grid.rig.frame(low, high);
   dirty = true;
+}
+
+// The history's pictures are all taken at one moment of the loop, from the first view's side.
+const THUMBNAIL_TIME = 1;
+const THUMBNAIL_SIDE = new Vector3(0.25, 0.2, 1).normalize();
+
+/** One individual alone, framed to where it reaches, into a history tile (ui/historyStrip.ts). */
+function drawThumbnail(canvas: HTMLCanvasElement, individual: Individual): void {
+  const model = collection.models.current;
+  if (model === null) return;
+  const { centre, radius } = frameOf([individual.extent], grid.modelBox(), 1);
+  const camera = new PerspectiveCamera(FIELD_OF_VIEW, 1, 0.1, 1000);
+  const target = new Vector3(...centre);
+  camera.position.copy(target).addScaledVector(THUMBNAIL_SIDE, framingDistance(radius, FIELD_OF_VIEW));
+  camera.lookAt(target);
+  const time = grid.uniforms.sbTime.value;
+  const amplitudeNow = grid.uniforms.sbAmplitude.value;
+  grid.uniforms.sbTime.value = THUMBNAIL_TIME;
+  grid.uniforms.sbAmplitude.value = 1;
+  thumbnails.draw(canvas, model.geometry, individual.glsl, camera);
+  grid.uniforms.sbTime.value = time;
+  grid.uniforms.sbAmplitude.value = amplitudeNow;
 }
 
 /** A new nine or model is framed, unless the person has turned or zoomed since the last fit. */

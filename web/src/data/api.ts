@@ -222,6 +222,16 @@ export class ApiClient {
     return checkEvolution(await this.request('POST', `${evolutionPath(id)}/steps`, body));
   }
 
+  /** The generation numbers `id`'s history holds, oldest first. */
+  async getGenerationNumbers(id: string): Promise<number[]> {
+    const body = await this.request('GET', `${evolutionPath(id)}/generations`);
+    const numbers = isObject(body) && Array.isArray(body.numbers) ? body.numbers : null;
+    if (numbers === null || !numbers.every((n) => typeof n === 'number')) {
+      throw new ApiError('The server sent a history without its generation numbers', 200);
+    }
+    return numbers as number[];
+  }
+
   async getGeneration(id: string, number: number): Promise<Generation> {
     return checkGeneration(await this.request('GET', `${evolutionPath(id)}/generations/${number}`));
   }

@@ -118,6 +118,7 @@ export class Collection {
       owns: (item) => this.ownership.perturbationToken(item.id) !== null,
       modelName: (id) => this.modelChoice.modelName(id),
       glslOf: (item) => this.glslOf(item),
+      ancestors: (item) => ancestorsOf(item, (id) => this.host.api.getPerturbation(id)),
       draw: (canvas, glsl, pose, t) => {
         const model = this.models.current;
         if (model === null) return;
@@ -531,4 +532,23 @@ function messageOf(error: unknown): string {
 
 function exportSource(subject: ExportSubject): ExportSource {
   return subject.id === null ? { genome: subject.genome } : { id: subject.id };
+}
+
+/** How far up a saved perturbation's parent_id chain the gallery shows. */
+const MAX_ANCESTORS = 6;
+
+/** The perturbations `item` was seeded from, nearest first; stops at a deleted one. */
+async function ancestorsOf(item: Perturbation, get: (id: number) => Promise<Perturbation>): Promise<Perturbation[]> {
+  const found: Perturbation[] = [];
+  let parent = item.parent_id;
+  while (parent !== null && found.length < MAX_ANCESTORS && !found.some((p) => p.id === parent)) {
+    try {
+      const next = await get(parent);
+      found.push(next);
+      parent = next.parent_id;
+    } catch {
+      break;
+    }
+  }
+  return found;
 }

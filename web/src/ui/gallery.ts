@@ -33,6 +33,8 @@ export interface GalleryActions {
   /** True when this browser holds the item's owner token. */
   owns(item: Perturbation): boolean;
   modelName(id: string | null): string;
+  /** What the item was seeded from, nearest first (its parent_id chain). */
+  ancestors(item: Perturbation): Promise<Perturbation[]>;
   /** The GLSL declarations of the item's genome (the grid's kind). */
   glslOf(item: Perturbation): Promise<string>;
   /** Draw the item on the model on show into `canvas`, seen from `pose`, at time t (default: the clock's). */
@@ -202,8 +204,9 @@ export class Gallery {
     const equation = el('code', { className: 'gallery-equation' }, item.text);
     const meta = el('span', { className: 'gallery-meta' }, this.actions.modelName(item.model_id));
     if (this.actions.owns(item)) meta.append(' · ', el('span', { className: 'gallery-yours' }, 'yours'));
+    const lineage = item.parent_id === null ? null : this.lineage(item);
     const open = el('button', { className: 'gallery-card', attrs: { type: 'button', 'data-id': item.id, 'aria-label': `${item.name}: ${item.text}` } },
-      picture, name, equation, meta,
+      picture, name, equation, meta, lineage,
     ); // prettier-ignore
     open.title = item.text;
     open.addEventListener('click', () => this.showDetail(item));
@@ -212,6 +215,22 @@ export class Gallery {
       draw: (canvas, glsl, t) => this.actions.draw(canvas, glsl, this.actions.pose(), t),
     });
     return el('li', {}, open);
+  }
+
+  /** The item's ancestors as small pictures, oldest first, as the history strip shows picks. */
+  private lineage(item: Perturbation): HTMLElement {
+    const root = el('span', { className: 'gallery-lineage' }, 'Seeded from…');
+    void this.actions.ancestors(item).then((ancestors) => {
+      if (ancestors.length === 0) return root.replaceChildren(`Seeded from #${item.parent_id}`);
+      const steps = [...ancestors].reverse().map((ancestor) =>
+        ancestor.thumbnail_url === null
+          ? el('span', { className: 'gallery-lineage-step none', attrs: { title: `#${ancestor.id} ${ancestor.name}` } }, `#${ancestor.id}`)
+          : el('img', { className: 'gallery-lineage-step', attrs: { src: ancestor.thumbnail_url, alt: `#${ancestor.id} ${ancestor.name}`, title: `#${ancestor.id} ${ancestor.name}`, width: 28, height: 28, loading: 'lazy' } }),
+      ); // prettier-ignore
+      root.replaceChildren(el('span', { className: 'visually-hidden' }, 'Seeded from: '), ...steps.flatMap((step) => [step, el('span', { attrs: { 'aria-hidden': 'true' } }, '›')]).slice(0, -1));
+      root.setAttribute('title', `Seeded from ${ancestors.map((a) => `#${a.id} ${a.name}`).join(', seeded from ')}`);
+    });
+    return root;
   }
 
   private showList(): void {

@@ -1,0 +1,200 @@
+// The history strip (index.html's #history): one small picture per generation of
+// what was picked there, newest last, a fork where a branch left its parent. A click
+// goes back to that generation. Pictures are drawn once each, offscreen (as the
+// gallery's thumbnails are), only when their tile scrolls into view, one per task:
+// the strip costs the grid no frames, and a run of a thousand generations no more
+// than the dozen tiles on screen.
+import type { Evolution, Generation, Individual } from '../data/api';
+import type { Lineage, Segment } from '../data/lineage';
+import { el } from './dom';
+
+export const THUMB_SIZE = 56;
+
+export interface HistoryActions {
+  lineage: Lineage;
+  /** Draw `individual` alone into `canvas`, framed to where it reaches. */
+  draw(canvas: HTMLCanvasElement, individual: Individual): void;
+  /** Show generation `number` of evolution `id` (null: its latest). */
+  go(id: string, number: number | null): void;
+}
+
+interface Tile {
+  id: string;
+  number: number;
+  latest: boolean;
+  button: HTMLButtonElement;
+}
+
+export class HistoryStrip {
+  private readonly list: HTMLOListElement;
+  private readonly pictures = new Map<string, HTMLCanvasElement>();
+  private readonly observer: IntersectionObserver;
+  private readonly queue: Tile[] = [];
+  private readonly tiles = new Map<Element, Tile>();
+  private drawing = false;
+  private shownKey = '';
+  private token = 0;
+
+  constructor(
+    private readonly root: HTMLElement,
+    private readonly actions: HistoryActions,
+  ) {
+    this.list = el('ol', { className: 'history-list' });
+    root.append(this.list);
+    root.hidden = true;
+    this.observer = new IntersectionObserver((entries) => {
+      for (const entry of entries) {
+        const tile = this.tiles.get(entry.target);
+        if (entry.isIntersecting && tile !== undefined && !tile.latest && !this.pictures.has(keyOf(tile))) this.enqueue(tile);
+      }
+    }, { root, rootMargin: '0px 200px' });
+    // One stop in the tab order; arrows, Home and End move along the strip.
+    this.list.addEventListener('keydown', (event) => this.onKey(event));
+  }
+
+  /** Show the history leading to `evolution`, with generation `viewing` marked. */
+  async show(evolution: Evolution | null, viewing: number): Promise<void> {
+    if (evolution === null) {
+      this.root.hidden = true;
+      return;
+    }
+    const token = ++this.token;
+    let segments: Segment[];
+    try {
+      segments = await this.actions.lineage.of(evolution);
+    } catch {
+      segments = [{ id: evolution.id, numbers: [evolution.generation] }];
+    }
+    if (token !== this.token) return;
+    const key = JSON.stringify([segments, viewing]);
+    this.root.hidden = false;
+    if (key === this.shownKey) return;
+    this.shownKey = key;
+    this.render(segments, evolution.id, viewing);
+  }
+
+  private render(segments: Segment[], currentId: string, viewing: number): void {
+    this.observer.disconnect();
+    this.tiles.clear();
+    this.queue.length = 0;
+    const items: HTMLElement[] = [];
+    let current: HTMLButtonElement | null = null;
+    segments.forEach((segment, s) => {
+      if (s > 0) items.push(this.fork(segments[s - 1] as Segment, segment));
+      const last = segment.numbers[segment.numbers.length - 1];
+      for (const number of segment.numbers) {
+        const latest = segment.id === currentId && number === last;
+        const here = segment.id === currentId && number === viewing;
+        const tile = this.tile(segment.id, number, latest, here);
+        if (here) current = tile.button;
+        items.push(el('li', {}, tile.button));
+      }
+    });
+    this.list.replaceChildren(...items);
+    for (const tile of this.tiles.values()) this.observer.observe(tile.button);
+    const focus = current ?? this.list.querySelector('button:last-of-type');
+    if (focus instanceof HTMLButtonElement) {
+      focus.tabIndex = 0;
+      // The newest is last: at the latest, the strip shows its end.
+      if (focus.classList.contains('latest')) this.root.scrollLeft = this.root.scrollWidth;
+      else focus.scrollIntoView({ block: 'nearest', inline: 'nearest' });
+    }
+  }
+
+  private tile(id: string, number: number, latest: boolean, here: boolean): Tile {
+    const label = latest ? `Generation ${number}, the latest` : `Generation ${number}`;
+    const button = el('button', {
+      className: `history-tile${here ? ' current' : ''}${latest ? ' latest' : ''}`,
+      attrs: { type: 'button', tabindex: -1, 'aria-label': label, 'aria-current': here ? 'step' : null, 'data-generation': number, 'data-evolution': id },
+    });
+    const tile: Tile = { id, number, latest, button };
+    const picture = this.pictures.get(keyOf(tile));
+    button.append(picture ?? el('span', { className: 'history-blank', attrs: { 'aria-hidden': 'true' } }, latest ? 'now' : ''));
+    button.append(el('span', { className: 'history-number', attrs: { 'aria-hidden': 'true' } }, String(number)));
+    button.title = latest ? `Generation ${number}: the latest` : `Generation ${number}: go back here`;
+    button.addEventListener('click', () => this.actions.go(id, latest ? null : number));
+    this.tiles.set(button, tile);
+    return tile;
+  }
+
+  private fork(parent: Segment, branch: Segment): HTMLElement {
+    const at = branch.numbers[0] ?? 0;
+    const button = el('button', {
+      className: 'history-fork',
+      attrs: { type: 'button', tabindex: -1, 'aria-label': `Branch: this evolution went on from generation ${at} of another; open that one` },
+    }, forkIcon()); // prettier-ignore
+    button.title = `A branch from generation ${at}: open the evolution it left`;
+    button.addEventListener('click', () => this.actions.go(parent.id, null));
+    return el('li', { className: 'history-fork-item' }, button);
+  }
+
+  private enqueue(tile: Tile): void {
+    if (!this.queue.includes(tile)) this.queue.push(tile);
+    if (!this.drawing) void this.drain();
+  }
+
+  /** Draw queued pictures one per task, newest first (the ones a person looks at). */
+  private async drain(): Promise<void> {
+    this.drawing = true;
+    try {
+      while (this.queue.length > 0) {
+        const tile = this.queue.pop() as Tile;
+        if (this.pictures.has(keyOf(tile))) continue;
+        let generation: Generation;
+        try {
+          generation = await this.actions.lineage.generation(tile.id, tile.number);
+        } catch {
+          continue;
+        }
+        const picks = generation.shown.filter((individual) => generation.picks.includes(String(individual.id)));
+        const first = picks[0];
+        if (first === undefined) continue;
+        const canvas = el('canvas', { className: 'history-picture', attrs: { width: THUMB_SIZE, height: THUMB_SIZE, 'aria-hidden': 'true' } });
+        this.actions.draw(canvas, first);
+        this.pictures.set(keyOf(tile), canvas);
+        tile.button.querySelector('.history-blank')?.replaceWith(canvas);
+        if (picks.length > 1) tile.button.append(el('span', { className: 'history-more', attrs: { 'aria-hidden': 'true' } }, `+${picks.length - 1}`));
+        tile.button.setAttribute('aria-label', `Generation ${tile.number}: picked ${picks.map((p) => p.text).join('; ')}`);
+        await new Promise((resolve) => setTimeout(resolve, 0));
+      }
+    } finally {
+      this.drawing = false;
+    }
+  }
+
+  private onKey(event: KeyboardEvent): void {
+    const buttons = [...this.list.querySelectorAll('button')];
+    const index = buttons.indexOf(document.activeElement as HTMLButtonElement);
+    if (index < 0) return;
+    const to = { ArrowLeft: index - 1, ArrowRight: index + 1, Home: 0, End: buttons.length - 1 }[event.key];
+    if (to === undefined) return;
+    event.preventDefault();
+    event.stopPropagation();
+    const target = buttons[Math.max(0, Math.min(buttons.length - 1, to))];
+    if (target === undefined) return;
+    for (const button of buttons) button.tabIndex = -1;
+    target.tabIndex = 0;
+    target.focus();
+  }
+}
+
+/** A branch leaving a line, drawn (no font here has U+2442 ⑂). */
+function forkIcon(): SVGSVGElement {
+  const svg = document.createElementNS('http://www.w3.org/2000/svg', 'svg');
+  svg.setAttribute('viewBox', '0 0 16 24');
+  svg.setAttribute('width', '16');
+  svg.setAttribute('height', '24');
+  svg.setAttribute('aria-hidden', 'true');
+  const path = document.createElementNS('http://www.w3.org/2000/svg', 'path');
+  path.setAttribute('d', 'M3 22V2M3 14c0-5 10-4 10-10M13 4l-3 1M13 4l1 3');
+  path.setAttribute('fill', 'none');
+  path.setAttribute('stroke', 'currentColor');
+  path.setAttribute('stroke-width', '2');
+  path.setAttribute('stroke-linecap', 'round');
+  svg.append(path);
+  return svg;
+}
+
+function keyOf(tile: { id: string; number: number }): string {
+  return `${tile.id}:${tile.number}`;
+}
