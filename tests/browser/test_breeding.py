@@ -513,7 +513,7 @@ def test_a_double_click_shows_one_cell_alone_and_escape_returns(watched: Watched
     assert page.get_by_role("button", name="Show all nine").is_visible()
     assert page.locator(".cell:visible").count() == 1
     frame = read_canvas(page)
-    assert drawn_fraction(frame["cells"][4], frame["background"]) > 0.02
+    assert drawn_fraction(frame["cells"][4], frame["background"]) > 0.008
     page.keyboard.press("Escape")
     page.wait_for_function("() => window.__shapebreeder.state().solo === null")
     assert page.locator(".cell:visible").count() == 9

@@ -28,7 +28,9 @@ READY_TIMEOUT_MS = 90_000
 HARMLESS_CONSOLE = ("GPU stall due to ReadPixels",)
 # A pixel is "drawn" when it is this far (sum of |ΔR|+|ΔG|+|ΔB|) from the background.
 DRAWN_THRESHOLD = 24
-MIN_DRAWN_FRACTION = 0.02
+# The view frames where all nine reach over the whole loop ("Frame the nine"): when one
+# of them reaches twice the model's size, the others are drawn at half size.
+MIN_DRAWN_FRACTION = 0.008
 # Two cells differ when at least this fraction of their pixels differ noticeably.
 MIN_DIFFERING_FRACTION = 0.002
 
@@ -148,8 +150,11 @@ def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_ser
 
     rects = frame["rects"]
     width, height = canvas_size(page)
-    # The panel sits above the grid in a square window; the grid takes the rest.
-    assert width == 900 and 700 <= height < 900, (width, height)
+    # The panel sits above the grid in a square window, the history strip below it;
+    # the grid takes the rest.
+    strip = page.evaluate("document.getElementById('history').getBoundingClientRect().height")
+    assert 50 <= strip <= 90, strip
+    assert width == 900 and 600 <= height < 900 - strip, (width, height)
     assert len(rects) == 9
     assert all(r["w"] >= 290 and r["h"] >= height // 3 - 4 for r in rects), rects
     assert rects[0]["x"] == 0 and rects[0]["y"] == 0

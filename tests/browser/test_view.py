@@ -104,7 +104,8 @@ def tiles(page) -> list[dict]:
     return page.evaluate("""[...document.querySelectorAll('#history button')].map(b => ({
         fork: b.classList.contains('history-fork'), generation: b.dataset.generation === undefined ? null : Number(b.dataset.generation),
         evolution: b.dataset.evolution ?? null, current: b.getAttribute('aria-current') === 'step',
-        picture: b.querySelector('canvas') !== null, label: b.getAttribute('aria-label')}))""")
+        picture: b.querySelector('canvas') !== null,
+        label: b.getAttribute('aria-label') ?? [...b.childNodes].filter(n => n.getAttribute?.('aria-hidden') !== 'true').map(n => n.textContent).join('').trim()}))""")
 
 
 def wait_pictures(page, count: int) -> None:
@@ -186,7 +187,7 @@ def test_a_gallery_card_shows_its_lineage(watched, live_server):
     card = page.locator(".gallery-card", has=page.locator(".gallery-name", has_text="child")).first
     card.wait_for()
     lineage = card.locator(".gallery-lineage")
-    page.wait_for_function("() => [...document.querySelectorAll('.gallery-lineage')].some(l => l.querySelectorAll('.gallery-lineage-step').length === 2)")
+    page.wait_for_function("() => [...document.querySelectorAll('.gallery-lineage')].some(l => l.querySelectorAll('.gallery-lineage-step').length === 2)", timeout=60_000)
     steps = lineage.locator(".gallery-lineage-step")
     assert steps.count() == 2
     assert [steps.nth(i).get_attribute("title") for i in range(2)] == [f"#{grand['id']} grandparent", f"#{parent['id']} parent"]

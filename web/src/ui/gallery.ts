@@ -205,7 +205,7 @@ export class Gallery {
     const meta = el('span', { className: 'gallery-meta' }, this.actions.modelName(item.model_id));
     if (this.actions.owns(item)) meta.append(' · ', el('span', { className: 'gallery-yours' }, 'yours'));
     const lineage = item.parent_id === null ? null : this.lineage(item);
-    const open = el('button', { className: 'gallery-card', attrs: { type: 'button', 'data-id': item.id, 'aria-label': `${item.name}: ${item.text}` } },
+    const open = el('button', { className: 'gallery-card', attrs: { type: 'button', 'data-id': item.id } },
       picture, name, equation, meta, lineage,
     ); // prettier-ignore
     open.title = item.text;

@@ -28,6 +28,8 @@ interface Tile {
 export class HistoryStrip {
   private readonly list: HTMLOListElement;
   private readonly pictures = new Map<string, HTMLCanvasElement>();
+  /** What each drawn tile says to a screen reader: the picks' equations. */
+  private readonly about = new Map<string, string>();
   private readonly observer: IntersectionObserver;
   private readonly queue: Tile[] = [];
   private readonly tiles = new Map<Element, Tile>();
@@ -102,15 +104,16 @@ export class HistoryStrip {
   }
 
   private tile(id: string, number: number, latest: boolean, here: boolean): Tile {
-    const label = latest ? `Generation ${number}, the latest` : `Generation ${number}`;
+    // The name comes from the content (what is seen, and more for screen readers).
     const button = el('button', {
       className: `history-tile${here ? ' current' : ''}${latest ? ' latest' : ''}`,
-      attrs: { type: 'button', tabindex: -1, 'aria-label': label, 'aria-current': here ? 'step' : null, 'data-generation': number, 'data-evolution': id },
+      attrs: { type: 'button', tabindex: -1, 'aria-current': here ? 'step' : null, 'data-generation': number, 'data-evolution': id },
     });
     const tile: Tile = { id, number, latest, button };
     const picture = this.pictures.get(keyOf(tile));
-    button.append(picture ?? el('span', { className: 'history-blank', attrs: { 'aria-hidden': 'true' } }, latest ? 'now' : ''));
-    button.append(el('span', { className: 'history-number', attrs: { 'aria-hidden': 'true' } }, String(number)));
+    button.append(picture ?? el('span', { className: 'history-blank' }, latest ? 'now' : ''));
+    button.append(el('span', { className: 'visually-hidden' }, ' Generation '), el('span', { className: 'history-number' }, String(number)));
+    button.append(el('span', { className: 'history-about visually-hidden' }, latest ? ', the latest' : this.about.get(keyOf(tile)) ?? ''));
     button.title = latest ? `Generation ${number}: the latest` : `Generation ${number}: go back here`;
     button.addEventListener('click', () => this.actions.go(id, latest ? null : number));
     this.tiles.set(button, tile);
@@ -154,7 +157,10 @@ export class HistoryStrip {
         this.pictures.set(keyOf(tile), canvas);
         tile.button.querySelector('.history-blank')?.replaceWith(canvas);
         if (picks.length > 1) tile.button.append(el('span', { className: 'history-more', attrs: { 'aria-hidden': 'true' } }, `+${picks.length - 1}`));
-        tile.button.setAttribute('aria-label', `Generation ${tile.number}: picked ${picks.map((p) => p.text).join('; ')}`);
+        const about = `: picked ${picks.map((p) => p.text).join('; ')}`;
+        this.about.set(keyOf(tile), about);
+        const aboutNode = tile.button.querySelector('.history-about');
+        if (aboutNode !== null) aboutNode.textContent = about;
         await new Promise((resolve) => setTimeout(resolve, 0));
       }
     } finally {
