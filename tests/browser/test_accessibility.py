@@ -88,3 +88,68 @@ def test_axe_finds_nothing_serious_on_the_page_or_in_any_dialog(watched, live_se
     bad = {where: v for where, v in found.items() if v}
     assert bad == {}, "\n".join(f"{where}: {v}" for where, v in bad.items())
     no_errors(watched)
+
+
+FOCUSED = """() => {
+  const a = document.activeElement;
+  if (a === null || a === document.body) return null;
+  return { id: a.id, tag: a.tagName, text: (a.getAttribute('aria-label') ?? a.textContent ?? '').trim().slice(0, 40),
+           dialog: a.closest('dialog[open]')?.id ?? null };
+}"""
+
+CONTROLS = """() => [...document.querySelectorAll('#panel button, #panel input, #panel select, #view')]
+  .filter(e => !e.disabled && e.offsetParent !== null && e.getAttribute('tabindex') !== '-1').map(e => e.id || e.textContent.trim())"""
+
+
+def tab_through(page, presses: int, backwards: bool = False) -> list:
+    seen = []
+    for _ in range(presses):
+        page.keyboard.press("Shift+Tab" if backwards else "Tab")
+        seen.append(page.evaluate(FOCUSED))
+    return seen
+
+
+def test_every_control_is_reachable_by_keyboard_and_dialogs_keep_the_focus(watched, live_server):
+    page = watched.page
+    evolution = api(live_server, "POST", "/api/evolutions", {"params": FAST})
+    api(live_server, "POST", f"/api/evolutions/{evolution['id']}/steps", {"picks": [evolution["shown"][0]["id"]]})
+    open_evolution(page, live_server, evolution["id"])
+    page.wait_for_function("() => document.querySelector('#history canvas') !== null", timeout=60_000)
+
+    # Tab from the top reaches every enabled control of the panel, the grid and the history.
+    controls = page.evaluate(CONTROLS)
+    seen = tab_through(page, len(controls) + 12)
+    reached = {f["id"] or f["text"] for f in seen if f is not None}
+    missing = [c for c in controls if c not in reached]
+    assert missing == [], f"not reached by Tab: {missing}"
+    history_stops = [f for f in seen if f is not None and f["text"].startswith(("now", "Generation"))]
+    assert history_stops, "the history strip is one stop in the tab order"
+    # Arrows move along the strip, Enter goes there.
+    page.locator("#history button[aria-current='step']").focus()
+    page.keyboard.press("ArrowLeft")
+    assert "Generation 0" in page.evaluate(FOCUSED)["text"] or page.evaluate("document.activeElement.dataset.generation") == "0"
+    page.keyboard.press("Enter")
+    wait_idle(page)
+    assert state(page)["generation"] == 0
+    # Space on a focused button presses it (and is not the page's Play/Pause).
+    page.locator("#play").focus()
+    playing = state(page)["playing"]
+    page.keyboard.press("Space")
+    assert state(page)["playing"] is not playing
+
+    # Generation 0 shows its pick (cell 1) again: Save and Export take it.
+    if state(page)["picks"] == []:
+        click_cell(page, 0)
+    assert len(state(page)["picks"]) == 1
+    for key, name in (("n", "Start an evolution"), ("?", "Keyboard and mouse"), ("k", "Save to the gallery"),
+                      ("e", "Export"), ("m", "Models"), ("g", "Gallery")):
+        page.locator("#view").focus()
+        page.keyboard.press(key)
+        dialog = page.get_by_role("dialog", name=name)
+        dialog.wait_for()
+        dialog_id = dialog.get_attribute("id")
+        for focused in tab_through(page, 8) + tab_through(page, 4, backwards=True):
+            assert focused is not None and focused["dialog"] == dialog_id, f"{name}: the focus left the dialog for {focused}"
+        page.keyboard.press("?" if key == "?" else "Escape")
+        dialog.wait_for(state="hidden")
+    no_errors(watched)

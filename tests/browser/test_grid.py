@@ -264,16 +264,18 @@ def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_ser
 def test_grid_follows_the_window_size(watched: Watched, live_server):
     open_grid(watched, live_server)
     page = watched.page
-    # Wider than tall: the panel moves beside the grid.
+    # Wider than tall: the panel moves beside the grid, the history strip below it.
     page.set_viewport_size({"width": 900, "height": 420})
-    page.wait_for_function("() => window.__shapebreeder.cells()[8]?.y + window.__shapebreeder.cells()[8]?.h === 420")
+    page.wait_for_function("() => document.getElementById('history').getBoundingClientRect().top"
+                           " === window.__shapebreeder.cells()[8]?.y + window.__shapebreeder.cells()[8]?.h")
+    strip = page.evaluate("document.getElementById('history').getBoundingClientRect().height")
     frame = read_canvas(page)
     width, height = canvas_size(page)
-    assert height == 420 and 600 <= width < 900, (width, height)
-    assert frame["image"].shape[:2] == (420, width)
+    assert height == 420 - strip and 600 <= width < 900, (width, height, strip)
+    assert frame["image"].shape[:2] == (height, width)
     rects = frame["rects"]
     assert rects[8]["x"] + rects[8]["w"] == width
-    assert all(abs(r["w"] - (width - 4) / 3) <= 1 and 136 <= r["h"] <= 140 for r in rects), rects
+    assert all(abs(r["w"] - (width - 4) / 3) <= 1 and abs(r["h"] - (height - 4) / 3) <= 1 for r in rects), rects
     canvas = page.locator("#view").bounding_box()
     overlay = page.locator(".cell").nth(4).bounding_box()
     assert (overlay["x"] - canvas["x"], overlay["y"] - canvas["y"], overlay["width"], overlay["height"]) == (

@@ -21,6 +21,7 @@ import { StepTimer } from './data/timing';
 import type { StepTiming } from './data/timing';
 import { CellOverlays } from './ui/cellOverlays';
 import { Collection, DIALOG_KEYS } from './ui/collection';
+import { keepFocusInDialogs } from './ui/focusTrap';
 import { HelpDialog } from './ui/help';
 import { HistoryStrip } from './ui/historyStrip';
 import { Panel } from './ui/panel';
@@ -189,6 +190,7 @@ bindCanvasPointer(grid.canvas, {
   hover: (cell) => overlays.setHover(cell),
 });
 window.addEventListener('keydown', onKey);
+keepFocusInDialogs(document);
 window.addEventListener('hashchange', () => {
   const route = parseEvolutionHash(location.hash);
   const state = breeding.state;

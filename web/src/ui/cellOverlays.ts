@@ -37,6 +37,12 @@ export class CellOverlays {
       copy.textContent = 'Copy';
       copy.setAttribute('aria-label', `Copy the equation of cell ${i + 1}`);
       copy.addEventListener('click', () => void this.copy(i));
+      // A tap (or a click) on a cut equation shows it whole, as hovering does; again hides it.
+      caption.addEventListener('click', () => {
+        const open = !caption.classList.contains('open');
+        for (const other of this.cells) other.caption.classList.remove('open');
+        caption.classList.toggle('open', open);
+      });
       footer.append(caption, copy);
       const error = element('div', 'cell-error');
       error.hidden = true;
@@ -68,6 +74,7 @@ export class CellOverlays {
     const cell = this.cells[index];
     if (cell === undefined) return;
     cell.caption.textContent = text ?? '';
+    cell.caption.classList.remove('open');
     cell.caption.title = text ?? '';
     cell.footer.hidden = text === null;
     cell.copy.textContent = 'Copy';
