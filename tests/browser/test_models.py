@@ -93,7 +93,8 @@ def load_file(page, path: Path) -> dict:
 def all_nine_changed(before: dict, after: dict) -> None:
     for i, (a, b) in enumerate(zip(before["cells"], after["cells"], strict=True)):
         assert drawn_fraction(b, after["background"]) > MIN_DRAWN_FRACTION, f"cell {i + 1} shows nothing"
-        assert differing_fraction(a, b) > 0.01, f"cell {i + 1} did not change"
+        # Framed to where all nine reach, a shape can take a small part of its cell.
+        assert differing_fraction(a, b) > 0.004, f"cell {i + 1} did not change"
 
 
 # --- tests ------------------------------------------------------------------------------
