@@ -55,6 +55,12 @@ class FakeServer implements BreedingApi {
     return generation;
   }
 
+  async getGenerationNumbers(id: string): Promise<number[]> {
+    this.calls.push(`numbers ${id}`);
+    this.check();
+    return Object.keys(this.record(id).history).map(Number).sort((a, b) => a - b);
+  }
+
   async step(id: string, picks: string[], generations: number, expectedVersion?: number): Promise<Evolution> {
     this.calls.push(`step ${id} ${picks.join(',')} ${generations} v${expectedVersion}`);
     if (this.gate !== null) await this.gate;
@@ -68,9 +74,8 @@ class FakeServer implements BreedingApi {
     const survivors = current.shown.filter((i) => picks.includes(String(i.id)));
     const shown = [...survivors, ...this.fresh()].slice(0, 9);
     const generation = record.evolution.generation + generations;
-    for (let n = record.evolution.generation + 1; n <= generation; n++) {
-      record.history[n] = { evolution_id: id, number: n, shown, picks: n < generation ? picks : [] };
-    }
+    // Like the real server: a many-generation step stores only the generation it ends at.
+    record.history[generation] = { evolution_id: id, number: generation, shown, picks: [] };
     record.evolution = { ...record.evolution, generation, version: record.evolution.version! + 1, shown };
     return record.evolution;
   }
@@ -242,6 +247,22 @@ describe('Breeding', () => {
     expect(breeding.state.viewing).toBe(1);
     expect(breeding.state.shown.map((i) => i.id)).toEqual(latestShown.map((i) => i.id));
     expect(breeding.state.picks).toEqual(latestPicks);
+  });
+
+  it('steps back and forward over the generations a many-generation step did not store', async () => {
+    const { breeding } = await started();
+    breeding.togglePick(0);
+    await breeding.step(40); // chunks of 2 generations: 2, 4, ... 40 are stored
+    expect(breeding.state.viewing).toBe(40);
+    expect(await breeding.back()).toBe(true);
+    expect(breeding.state.viewing).toBe(38);
+    expect(await breeding.back()).toBe(true);
+    expect(breeding.state.viewing).toBe(36);
+    expect(await breeding.forward()).toBe(true);
+    expect(breeding.state.viewing).toBe(38);
+    expect(await breeding.forward()).toBe(true);
+    expect(breeding.state.viewing).toBe(40);
+    expect(breeding.state.notice).toBeNull();
   });
 
   it('branches when breeding from a past generation', async () => {

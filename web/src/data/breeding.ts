@@ -59,6 +59,8 @@ export interface BreedingApi {
   createEvolution(params: Record<string, unknown>): Promise<Evolution>;
   getEvolution(id: string): Promise<Evolution>;
   getGeneration(id: string, number: number): Promise<Generation>;
+  /** The generation numbers the history holds, oldest first (a many-generation step keeps its last only). */
+  getGenerationNumbers(id: string): Promise<number[]>;
   step(id: string, picks: string[], generations: number, expectedVersion?: number): Promise<Evolution>;
   branch(id: string, generation: number): Promise<Evolution>;
 }
@@ -213,23 +215,28 @@ export class Breeding {
     if (this.state.busy === 'step') this.store.setState({ cancelling: true });
   }
 
-  /** Show the generation before the one on show, from the server's history. */
+  /** Show the stored generation before the one on show, from the server's history. */
   back(): Promise<boolean> {
     const { evolution, viewing, busy } = this.state;
     if (evolution === null || busy !== null || viewing <= 0) return Promise.resolve(false);
     return this.run('back', async () => {
-      const past = await this.api.getGeneration(evolution.id, viewing - 1);
-      this.showPast(evolution, past);
+      // Generations a many-generation step passed through are not stored: skip them.
+      const numbers = await this.api.getGenerationNumbers(evolution.id);
+      const earlier = numbers.filter((n) => n < viewing);
+      if (earlier.length === 0) return;
+      this.showPast(evolution, await this.api.getGeneration(evolution.id, Math.max(...earlier)));
     });
   }
 
-  /** Show the generation after the one on show (after Back). */
+  /** Show the stored generation after the one on show (after Back). */
   forward(): Promise<boolean> {
     const { evolution, viewing, busy } = this.state;
     if (evolution === null || busy !== null || viewing >= evolution.generation) return Promise.resolve(false);
     return this.run('forward', async () => {
-      if (viewing + 1 < evolution.generation) {
-        this.showPast(evolution, await this.api.getGeneration(evolution.id, viewing + 1));
+      const numbers = await this.api.getGenerationNumbers(evolution.id);
+      const later = numbers.filter((n) => n > viewing && n < evolution.generation);
+      if (later.length > 0) {
+        this.showPast(evolution, await this.api.getGeneration(evolution.id, Math.min(...later)));
         return;
       }
       const latest = await this.api.getEvolution(evolution.id);
