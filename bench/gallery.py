@@ -26,16 +26,17 @@ import time
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
-from sqlalchemy import create_engine, event, insert, text
+from sqlalchemy import event, insert, text
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "system"))
 
 from shapebreeder.api import create_app  # noqa: E402
 from shapebreeder.expr.primitives import PRIMITIVES  # noqa: E402
 from shapebreeder.expr.tree import Genome, genome_text  # noqa: E402
-from shapebreeder.storage.db import normalise_url  # noqa: E402
 from shapebreeder.storage.tables import Model, Perturbation, Thumbnail  # noqa: E402
+from servers import reset_postgres  # noqa: E402
 
 TARGET_P99_MS = 50.0
 ADJECTIVES = ("wobbly", "spiky", "twisted", "melting", "breathing", "rippled", "folded", "lumpy", "shivering",
@@ -197,14 +198,6 @@ def run(label: str, url: str, perturbations: int, models: int, repeats: int) -> 
     print("* outside the target: a needle under 3 characters that matches little scans the table")
     app.extensions["shapebreeder.database"].dispose()
     return ok
-
-
-def reset_postgres(url: str) -> None:
-    engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
-    with engine.connect() as connection:
-        connection.execute(text("DROP SCHEMA IF EXISTS public CASCADE"))
-        connection.execute(text("CREATE SCHEMA public"))
-    engine.dispose()
 
 
 def main() -> int:

@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "system"))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from servers import Server, request  # noqa: E402
+from servers import Server, request, reset_postgres  # noqa: E402
 from step import human, prototype_population, prototype_step  # noqa: E402
 
 from shapebreeder import evolution  # noqa: E402
@@ -61,18 +61,6 @@ def cpu_seconds(pid: int) -> float:
     with open(f"/proc/{pid}/stat") as handle:
         fields = handle.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICK  # utime + stime
-
-
-def reset_postgres(url: str) -> None:
-    from sqlalchemy import create_engine, text
-
-    from shapebreeder.storage.db import normalise_url
-
-    engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
-    with engine.connect() as connection:
-        connection.execute(text("DROP SCHEMA IF EXISTS public CASCADE"))
-        connection.execute(text("CREATE SCHEMA public"))
-    engine.dispose()
 
 
 def measure(label: str, url: str, rounds: int, folder: Path, prototype, proto_sample) -> dict:

@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "system"))
 
-from servers import Server  # noqa: E402
+from servers import Server, reset_postgres  # noqa: E402
 
 from shapebreeder.storage.db import normalise_url  # noqa: E402
 from shapebreeder.storage.tables import Evolution, Perturbation  # noqa: E402
@@ -283,14 +283,6 @@ def people_per_core(label: str, url: str, counts: list[int], seconds: float, fol
         print(f"largest count with p99 < {P99_TARGET:.0f} s: {best}; CPU per Next {cpu_per_next * 1e3:.0f} ms, "
               f"so a whole core at full use serves {THINK / cpu_per_next:.0f} people")
     return best
-
-
-def reset_postgres(url: str) -> None:
-    engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
-    with engine.connect() as connection:
-        connection.execute(text("DROP SCHEMA IF EXISTS public CASCADE"))
-        connection.execute(text("CREATE SCHEMA public"))
-    engine.dispose()
 
 
 def main() -> int:

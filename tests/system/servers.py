@@ -14,6 +14,19 @@ import urllib.request
 from pathlib import Path
 
 
+def reset_postgres(url: str) -> None:
+    """Empty the PostgreSQL database at ``url`` (the benchmarks start each run on an empty one)."""
+    from sqlalchemy import create_engine, text
+
+    from shapebreeder.storage.db import normalise_url
+
+    engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
+    with engine.connect() as connection:
+        connection.execute(text("DROP SCHEMA IF EXISTS public CASCADE"))
+        connection.execute(text("CREATE SCHEMA public"))
+    engine.dispose()
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
