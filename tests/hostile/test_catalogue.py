@@ -230,6 +230,7 @@ CASES = [
     Case("generation: 10^14", "GET", E + "/generations/99999999999999", 404, "not found"),
     Case("generation: not a number", "GET", E + "/generations/abc", 404, "not found"),
     Case("read: unknown evolution", "GET", "/api/evolutions/" + "B" * 32, 404, "no evolution"),
+    Case("generation numbers: unknown evolution", "GET", "/api/evolutions/" + "C" * 32 + "/generations", 404, "no evolution"),
     Case("branch: generation not there", "POST", E + "/branches", 404, "no generation", json={"generation": 999}),
     Case("branch: generation -1", "POST", E + "/branches", 422, "generation", json={"generation": -1}),
     Case("branch: generation as a string", "POST", E + "/branches", 422, "generation", json={"generation": "0"}),
