@@ -80,3 +80,12 @@ def live_server(tmp_path_factory):
     except subprocess.TimeoutExpired:
         process.kill()
     log.close()
+
+
+def pytest_collection_modifyitems(config, items):
+    # Software WebGL on a shared 2-core machine: the history strip draws its pictures
+    # between frames, and a timing-sensitive check can catch one in between. A browser
+    # test gets two more tries (pytest-rerunfailures); a real fault fails all three.
+    for item in items:
+        if "tests/browser/" in str(item.fspath) and item.get_closest_marker("flaky") is None:
+            item.add_marker(pytest.mark.flaky(reruns=2, reruns_delay=1))

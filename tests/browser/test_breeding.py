@@ -13,6 +13,7 @@ import re
 import urllib.request
 from collections.abc import Iterator
 
+
 import numpy as np
 import pytest
 from test_grid import (
@@ -300,7 +301,7 @@ def test_reload_and_another_browser_resume_the_same_generation_and_nine(watched:
     wait_idle(page, 1)
     page.keyboard.press("Enter")
     before = wait_idle(page, 2)
-    image = read_canvas(page)["image"]
+    cells = read_canvas(page)["cells"]
     url = page.url
     assert url.endswith(f"#/evolution/{before['evolutionId']}")
 
@@ -311,7 +312,8 @@ def test_reload_and_another_browser_resume_the_same_generation_and_nine(watched:
     assert again["evolutionId"] == before["evolutionId"]
     assert again["shown"] == before["shown"]
     assert again["picks"] == before["picks"], "a reload keeps the picks (sessionStorage)"
-    assert np.array_equal(read_canvas(page)["image"], image)
+    # Cell by cell (see test_keys_orbit_and_zoom_all_nine: the strip's pictures share the renderer).
+    assert all(differing_fraction(a, b) < MIN_DIFFERING_FRACTION for a, b in zip(cells, read_canvas(page)["cells"]))
 
     other = browser.new_context(viewport=VIEWPORT, device_scale_factor=1).new_page()
     try:
@@ -466,6 +468,17 @@ def test_the_equation_can_be_copied(watched: Watched, live_server):
 # --- cameras and view ------------------------------------------------------------------
 
 
+# After R the shared view is reset and framed at once; the nine cameras follow it at the next frame.
+CAMERAS_FOLLOW = """() => { const v = window.__shapebreeder.view();
+  return v.cameras.every((c) => [0, 1, 2].every((k) => Math.abs(c[k] - v.position[k]) < 1e-9)); }"""
+
+
+def reset_view(page) -> None:
+    page.keyboard.press("r")
+    page.wait_for_function(CAMERAS_FOLLOW)
+    page.evaluate("() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)))")
+
+
 def test_a_drag_in_one_cell_turns_all_nine_and_picks_nothing(watched: Watched, live_server):
     page = start(watched, live_server)
     first = read_canvas(page)
@@ -484,20 +497,26 @@ def test_a_drag_in_one_cell_turns_all_nine_and_picks_nothing(watched: Watched, l
     page.mouse.wheel(0, -300)
     zoomed = read_canvas(page)
     assert all(differing_fraction(a, b) > MIN_DIFFERING_FRACTION for a, b in zip(turned["cells"], zoomed["cells"]))
-    page.keyboard.press("r")
-    assert np.array_equal(read_canvas(page)["image"], first["image"])
+    reset_view(page)
+    assert all(differing_fraction(a, b) < MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], read_canvas(page)["cells"]))
     no_errors(watched)
 
 
 def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
     page = start(watched, live_server)
     first = read_canvas(page)
+    pose = page.evaluate("window.__shapebreeder.view()")
     for key in ("ArrowLeft", "w", "+"):
         page.keyboard.press(key)
         moved = read_canvas(page)
         assert all(differing_fraction(a, b) > MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], moved["cells"])), key
-        page.keyboard.press("r")
-    assert np.array_equal(read_canvas(page)["image"], first["image"])
+        reset_view(page)
+        now = page.evaluate("window.__shapebreeder.view()")
+        assert np.allclose(now["position"], pose["position"]) and np.allclose(now["target"], pose["target"]), key
+    # Back where it started: the same pose, and no cell apart by a visible step (not bit
+    # for bit: the history strip's pictures are drawn by the same renderer between frames).
+    back = read_canvas(page)
+    assert all(differing_fraction(a, b) < MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], back["cells"]))
     no_errors(watched)
 
 

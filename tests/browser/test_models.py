@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import trimesh
 from test_breeding import api, no_errors, start, state, watched  # noqa: F401 (fixture)
-from test_grid import MIN_DRAWN_FRACTION, READY_TIMEOUT_MS, Watched, differing_fraction, drawn_fraction, read_canvas
+from test_grid import MIN_DIFFERING_FRACTION, MIN_DRAWN_FRACTION, READY_TIMEOUT_MS, Watched, differing_fraction, drawn_fraction, read_canvas
 
 pytestmark = pytest.mark.browser
 
@@ -92,7 +92,9 @@ def load_file(page, path: Path) -> dict:
 
 def all_nine_changed(before: dict, after: dict) -> None:
     for i, (a, b) in enumerate(zip(before["cells"], after["cells"], strict=True)):
-        assert drawn_fraction(b, after["background"]) > MIN_DRAWN_FRACTION, f"cell {i + 1} shows nothing"
+        # Half the grid's floor: a local model is framed by the evolution's model's boxes, and
+        # the union of nine random boxes can leave a small model (the Draco rings) at 0.7 %.
+        assert drawn_fraction(b, after["background"]) > MIN_DRAWN_FRACTION / 2, f"cell {i + 1} shows nothing"
         # Framed to where all nine reach, a shape can take a small part of its cell.
         assert differing_fraction(a, b) > 0.004, f"cell {i + 1} did not change"
 
@@ -156,7 +158,9 @@ def test_a_broken_file_is_refused_with_a_message_and_the_model_stays(watched: Wa
         if expected is not None:
             assert expected in message, message
         assert page.evaluate("window.__shapebreederCollection.model()") == model
-    assert np.array_equal(read_canvas(page)["image"], before["image"]), "the grid still shows the same model"
+    # Cell by cell, not bit for bit: the history strip's pictures share the renderer (test_breeding).
+    after = read_canvas(page)
+    assert all(differing_fraction(a, b) < MIN_DIFFERING_FRACTION for a, b in zip(before["cells"], after["cells"])), "the grid still shows the same model"
     no_errors(watched)
 
 
