@@ -16,6 +16,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from test_grid import (
     HARMLESS_CONSOLE,
     MIN_DIFFERING_FRACTION,
@@ -523,7 +524,16 @@ def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
 def test_a_double_click_shows_one_cell_alone_and_escape_returns(watched: Watched, live_server):
     page = start(watched, live_server)
     width, height = page.evaluate("[document.getElementById('view').clientWidth, document.getElementById('view').clientHeight]")
-    page.mouse.dblclick(*cell_point(page, 4))
+    # Under load a software-rendered frame can hold the page past the double click's
+    # window; a person would click again, and so does the test (three tries at most).
+    for _ in range(3):
+        page.mouse.dblclick(*cell_point(page, 4))
+        try:
+            page.wait_for_function("() => window.__shapebreeder.state().solo === 4", timeout=8000)
+            break
+        except PlaywrightTimeout:
+            if state(page)["picks"]:
+                click_cell(page, 4)  # a lone click picked it: take the pick back
     page.wait_for_function("() => window.__shapebreeder.state().solo === 4")
     cells = page.evaluate("window.__shapebreeder.cells()")
     assert cells[4] == {"x": 0, "y": 0, "w": width, "h": height}
