@@ -184,7 +184,7 @@ def body_id(base_url: str, name: str) -> int:
 def test_search_sort_and_more_pages(watched: Watched, live_server):
     tag = uuid.uuid4().hex[:8]
     made = [create_perturbation(live_server, f"{tag} wave {i:02d}", f"sin(y * {i + 2}.5) + t") for i in range(27)]
-    create_perturbation(live_server, f"{tag} odd one", "cos(x * 0.{0}1{0})".format(7))
+    create_perturbation(live_server, f"{tag} odd one", "cos(x * 0.91357)")
     page = start(watched, live_server)
     lists = []
     page.on("request", lambda r: lists.append(r.url) if "/api/perturbations?" in r.url else None)
@@ -208,7 +208,8 @@ def test_search_sort_and_more_pages(watched: Watched, live_server):
     page.wait_for_function(f"() => document.querySelector('.gallery-card .gallery-name')?.textContent === '{tag} wave 00'")
 
     # The equation's text is searched too.
-    search.fill("0.717")
+    # A constant no other test's shapes carry (a whole suite saves many random ones).
+    search.fill("0.91357")
     page.wait_for_function(f"() => [...document.querySelectorAll('.gallery-name')].map(e => e.textContent).join('|') === '{tag} odd one'")
     search.fill(f"{tag} nothing like this")
     page.wait_for_function("() => document.querySelector('.gallery-empty')?.hidden === false")
