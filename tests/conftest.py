@@ -10,21 +10,12 @@ from __future__ import annotations
 import os
 
 import pytest
-from sqlalchemy import create_engine, text
 
 from shapebreeder.api import create_app
-from shapebreeder.storage.db import normalise_url
+from system.servers import reset_postgres
 
 POSTGRES_URL = os.environ.get("SHAPEBREEDER_TEST_POSTGRES_URL", "")
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
-
-
-def _reset_postgres(url: str) -> None:
-    engine = create_engine(normalise_url(url), isolation_level="AUTOCOMMIT")
-    with engine.connect() as connection:
-        connection.execute(text("DROP SCHEMA IF EXISTS public CASCADE"))
-        connection.execute(text("CREATE SCHEMA public"))
-    engine.dispose()
 
 
 @pytest.fixture(params=["sqlite", "postgres"])
@@ -36,7 +27,7 @@ def database_url(request, tmp_path) -> str:
         if IN_CI:
             pytest.fail("SHAPEBREEDER_TEST_POSTGRES_URL is not set in CI: PostgreSQL is missing")
         pytest.skip("PostgreSQL not available (set SHAPEBREEDER_TEST_POSTGRES_URL)")
-    _reset_postgres(POSTGRES_URL)
+    reset_postgres(POSTGRES_URL)
     return POSTGRES_URL
 
 
@@ -65,5 +56,5 @@ def request_postgres_url() -> str:
         if IN_CI:
             pytest.fail("SHAPEBREEDER_TEST_POSTGRES_URL is not set in CI: PostgreSQL is missing")
         pytest.skip("PostgreSQL not available (set SHAPEBREEDER_TEST_POSTGRES_URL)")
-    _reset_postgres(POSTGRES_URL)
+    reset_postgres(POSTGRES_URL)
     return POSTGRES_URL

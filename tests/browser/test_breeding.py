@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from test_grid import (
-    HARMLESS_CONSOLE,
     MIN_DIFFERING_FRACTION,
     READY_TIMEOUT_MS,
     Watched,
@@ -26,6 +25,7 @@ from test_grid import (
     drawn_fraction,
     read_canvas,
     start_from_dialog,
+    watch,
 )
 
 pytestmark = pytest.mark.browser
@@ -38,22 +38,8 @@ IDLE = "() => window.__shapebreeder.ready === true && window.__shapebreeder.stat
 @pytest.fixture
 def watched(browser, live_server) -> Iterator[Watched]:
     context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
-    page = context.new_page()
-    result = Watched(page)
-    page.on("pageerror", lambda error: result.page_errors.append(str(error)))
-
-    def on_console(message) -> None:
-        if message.type != "error" or any(text in message.text for text in HARMLESS_CONSOLE):
-            return
-        if "favicon" in (message.location or {}).get("url", "") and "404" in message.text:
-            return
-        # A refused request is shown on the page; the browser also logs it.
-        if "Failed to load resource" in message.text:
-            return
-        result.console_errors.append(f"{message.text} ({message.location})")
-
-    page.on("console", on_console)
-    yield result
+    # A refused request is shown on the page; the browser also logs it.
+    yield watch(context, also_harmless=("Failed to load resource",))
     context.close()
 
 

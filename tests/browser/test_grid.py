@@ -58,22 +58,27 @@ class Watched:
     console_errors: list[str] = field(default_factory=list)
 
 
-@pytest.fixture
-def watched(browser, live_server) -> Iterator[Watched]:
-    context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+def watch(context, also_harmless: tuple[str, ...] = ()) -> Watched:
+    """A new page in ``context`` that records page errors and console errors that are ours."""
     page = context.new_page()
     result = Watched(page)
     page.on("pageerror", lambda error: result.page_errors.append(str(error)))
 
     def on_console(message) -> None:
-        if message.type != "error" or any(text in message.text for text in HARMLESS_CONSOLE):
+        if message.type != "error" or any(text in message.text for text in HARMLESS_CONSOLE + also_harmless):
             return
         if "favicon" in (message.location or {}).get("url", "") and "404" in message.text:
             return
         result.console_errors.append(f"{message.text} ({message.location})")
 
     page.on("console", on_console)
-    yield result
+    return result
+
+
+@pytest.fixture
+def watched(browser, live_server) -> Iterator[Watched]:
+    context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+    yield watch(context)
     context.close()
 
 

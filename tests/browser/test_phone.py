@@ -12,7 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 from test_breeding import FAST, api, state, wait_idle
-from test_grid import HARMLESS_CONSOLE, Watched
+from test_grid import Watched, watch
 from test_view import assert_nine_alike, open_evolution, view
 
 pytestmark = pytest.mark.browser
@@ -23,12 +23,7 @@ PHONE = {"width": 390, "height": 844}
 @pytest.fixture
 def phone(browser, live_server) -> Iterator[Watched]:
     context = browser.new_context(viewport=PHONE, device_scale_factor=1, has_touch=True, is_mobile=True)
-    page = context.new_page()
-    result = Watched(page)
-    page.on("pageerror", lambda error: result.page_errors.append(str(error)))
-    page.on("console", lambda m: result.console_errors.append(m.text)
-            if m.type == "error" and not any(t in m.text for t in HARMLESS_CONSOLE) and "favicon" not in m.text else None)
-    yield result
+    yield watch(context)
     context.close()
 
 

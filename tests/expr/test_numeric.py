@@ -7,8 +7,9 @@ from hypothesis import strategies as st
 
 from shapebreeder.expr import numeric, validate_genome
 from shapebreeder.expr.parse import parse
-from shapebreeder.expr.primitives import PRIMITIVES, PROTECTION_EPSILON, SATURATION, VARIABLES
+from shapebreeder.expr.primitives import PROTECTION_EPSILON, SATURATION, VARIABLES
 from shapebreeder.expr.tree import Genome
+from reference import reference
 from strategies import genomes, trees
 
 DTYPES = [np.float64, np.float32]
@@ -28,17 +29,6 @@ def variables(dtype=np.float64, seed=0, count=200):
     columns[2, len(SPECIAL) : 2 * len(SPECIAL)] = -SPECIAL  # x + z == 0
     columns[1, 40:60] = np.round(columns[1, 40:60])  # exact integers for floor/ceil
     return {name: columns[i].astype(dtype) for i, name in enumerate(VARIABLES)}
-
-
-def reference(tree, values, dtype):
-    """The table's meaning of ``tree``, by plain recursion: what numeric.py must compute."""
-    if isinstance(tree, str):
-        return np.asarray(values[tree], dtype=dtype)
-    if isinstance(tree, float):
-        return np.asarray(tree, dtype=dtype)
-    with np.errstate(all="ignore"):
-        result = PRIMITIVES[tree[0]].numpy(*(reference(arg, values, dtype) for arg in tree[1:]))
-    return np.asarray(result, dtype=dtype)
 
 
 def value(text, dtype=np.float64, **values):

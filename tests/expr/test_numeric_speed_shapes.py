@@ -12,20 +12,10 @@ from hypothesis import strategies as st
 
 from shapebreeder.expr import numeric
 from shapebreeder.expr.primitives import PRIMITIVES, SATURATION, VARIABLES
+from reference import reference
 from strategies import random_tree, trees
 
 DTYPES = [np.float64, np.float32]
-
-
-def reference(tree, values, dtype):
-    """The table's meaning of ``tree`` over full arrays, by plain recursion."""
-    if isinstance(tree, str):
-        return np.asarray(values[tree], dtype=dtype)
-    if isinstance(tree, float):
-        return np.asarray(tree, dtype=dtype)
-    with np.errstate(all="ignore"):
-        result = PRIMITIVES[tree[0]].numpy(*(reference(arg, values, dtype) for arg in tree[1:]))
-    return np.asarray(result, dtype=dtype)
 
 
 def full_grid(n=10, dtype=np.float64):
