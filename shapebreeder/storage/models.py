@@ -8,7 +8,7 @@ from .db import Database
 from .errors import NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
 from .tables import Model
-from .tokens import hash_token, new_id, new_token, token_matches
+from .tokens import delete_owned, hash_token, new_id, new_token
 
 
 # Everything but the geometry (megabytes for a sample): a list shows summaries.
@@ -48,11 +48,4 @@ def add(database: Database, name: str, geometry_text: str, vertex_count: int) ->
 
 def delete(database: Database, model_id: str, token: str | None) -> bool:
     """Delete if ``token`` owns it; False when it does not (samples have no owner)."""
-    with database.session(write=True) as session:
-        row = session.get(Model, model_id)
-        if row is None:
-            raise NotFound("model", model_id)
-        if not token_matches(token, row.owner_token_hash):
-            return False
-        session.delete(row)
-        return True
+    return delete_owned(database, Model, "model", model_id, token)

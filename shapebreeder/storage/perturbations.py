@@ -18,7 +18,7 @@ from .db import Database
 from .errors import NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
 from .tables import Perturbation, Thumbnail, utcnow
-from .tokens import hash_token, new_token, token_matches
+from .tokens import delete_owned, hash_token, new_token
 
 TOTAL_CAP = 1000
 MIN_INDEXED_LENGTH = 3  # a trigram index cannot answer shorter substrings
@@ -163,11 +163,4 @@ def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor
 
 
 def delete(database: Database, perturbation_id: int, token: str | None) -> bool:
-    with database.session(write=True) as session:
-        row = session.get(Perturbation, perturbation_id)
-        if row is None:
-            raise NotFound("perturbation", perturbation_id)
-        if not token_matches(token, row.owner_token_hash):
-            return False
-        session.delete(row)
-        return True
+    return delete_owned(database, Perturbation, "perturbation", perturbation_id, token)

@@ -6,6 +6,8 @@ import hashlib
 import hmac
 import secrets
 
+from .errors import NotFound
+
 
 def new_id(nbytes: int = 24) -> str:
     """A URL-safe random id (24 bytes = 192 bits)."""
@@ -26,3 +28,15 @@ def token_matches(token: str | None, stored_hash: str | None) -> bool:
     if not token or not stored_hash:
         return False
     return hmac.compare_digest(hash_token(token), stored_hash)
+
+
+def delete_owned(database, row_class, kind: str, key, token: str | None) -> bool:
+    """Delete the row if ``token`` owns it; False when it does not (NotFound when absent)."""
+    with database.session(write=True) as session:
+        row = session.get(row_class, key)
+        if row is None:
+            raise NotFound(kind, key)
+        if not token_matches(token, row.owner_token_hash):
+            return False
+        session.delete(row)
+        return True

@@ -1,6 +1,8 @@
 // The keyboard shortcuts: one table that both the key handler and the help overlay
 // read, so what the help says is what the keys do.
 
+import type { CollectionCommand } from './collection';
+
 export type Command =
   | 'pick'
   | 'solo'
@@ -26,15 +28,8 @@ export type Command =
   | 'frameView'
   | 'grid'
   | 'help'
-  // The gallery and models (ui/collection.ts).
-  | 'save'
-  | 'exportShader'
-  | 'downloadMesh'
-  | 'gallery'
-  | 'loadPerturbation'
-  | 'models'
-  | 'loadModel'
-  | 'shareModel';
+  // The gallery and models: ui/collection.ts runs them.
+  | CollectionCommand;
 
 export interface Shortcut {
   /** The commands this row of the help is about. */
