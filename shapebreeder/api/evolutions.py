@@ -7,7 +7,7 @@ from datetime import timezone
 from flask import Blueprint
 
 from .. import evolution as engine
-from ..evolution.extents import displaced_box
+from ..evolution.extents import displaced_boxes
 from ..evolution.strategies import RELATIVE_COST
 from ..expr import glsl
 from ..expr.simplify import simplify_genome
@@ -54,14 +54,16 @@ def individual_json(ind) -> dict:
     return {"id": ind.id, "genome": ind.genome.to_json()}
 
 
-def individual_out(raw: dict, model_id: str | None, params: dict) -> IndividualOut:
+def individuals_out(raws: list[dict], model_id: str | None, params: dict) -> list[IndividualOut]:
     # Simplified (exactly: the same shape), so a genome stored before the engine
     # simplified is shown short too.
-    genome = simplify_genome(validate_genome(raw["genome"]))
-    box = displaced_box(genome, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
-    extent = None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1]))
-    return IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
-                         glsl=glsl.three_snippet(genome), extent=extent)
+    genomes = [simplify_genome(validate_genome(raw["genome"])) for raw in raws]
+    boxes = displaced_boxes(genomes, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
+    return [
+        IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome),
+                      extent=None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1])))
+        for raw, genome, box in zip(raws, genomes, boxes)
+    ]
 
 
 def shown_of(row: store.GenerationRecord) -> list[dict]:
@@ -88,7 +90,7 @@ def evolution_out(record: store.EvolutionRecord) -> EvolutionOut:
     return EvolutionOut(
         id=record.id, generation=record.generation, version=record.version, params=record.params,
         model_id=record.model_id, branched_from=record.branched_from,
-        shown=[individual_out(raw, record.model_id, record.params) for raw in record.shown],
+        shown=individuals_out(record.shown, record.model_id, record.params),
         created_at=_utc(record.created_at), updated_at=_utc(record.updated_at),
         max_generations_per_step=max_generations(record.params),
     )
@@ -173,7 +175,7 @@ def generation_numbers(evolution_id: str):
 def generation(evolution_id: str, number: int):
     record = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, number)
-    shown = [individual_out(r, record.model_id, record.params) for r in shown_of(row)]
+    shown = individuals_out(shown_of(row), record.model_id, record.params)
     return GenerationOut(evolution_id=evolution_id, number=number, shown=shown,
                          picks=row.picks, created_at=_utc(row.created_at))
 

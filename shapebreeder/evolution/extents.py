@@ -9,7 +9,7 @@ as the shader does (float32, per-component clamp, amplitude 1).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -30,18 +30,28 @@ OUTLIER_PERCENT = 1.0
 def displaced_box(genome: Genome, mesh: Any, max_displacement: float) -> tuple[list[float], list[float]] | None:
     """[low, high] corners (x, y, z) of ``genome`` displacing ``mesh`` over the loop,
     robust to outlier vertices; None for a mesh without vertices."""
+    return displaced_boxes([genome], mesh, max_displacement)[0]
+
+
+def displaced_boxes(genomes: Sequence[Genome], mesh: Any, max_displacement: float) -> list:
+    """``displaced_box`` of each genome, the mesh sampled once for all (a response's
+    nine share one model: sampling it was a third of a box's cost)."""
     vertices = np.asarray(getattr(mesh, "vertices", ()), dtype=DTYPE).reshape(-1, 3)
     if len(vertices) == 0:
-        return None
+        return [None for _ in genomes]
     samples = model_samples(mesh, EXTENT_TIMES, EXTENT_VERTICES * len(EXTENT_TIMES))
     count, times = samples.shape
     points = np.stack([np.broadcast_to(samples.variables[axis], (count, times)) for axis in "xyz"], axis=-1)
     t = np.broadcast_to(samples.variables["t"], (count, times))
     normals = None if samples.normals is None else np.broadcast_to(samples.normals, (count, times, 3))
+    return [_box(genome, points, t, normals, max_displacement) for genome in genomes]
+
+
+def _box(genome: Genome, points, t, normals, max_displacement: float) -> tuple[list[float], list[float]]:
     if genome.mode == "normal" and normals is None:
-        normals = np.zeros((count, times, 3), dtype=DTYPE)
+        normals = np.zeros(points.shape, dtype=DTYPE)
     moved = displacement(genome, points, t=t, normals=normals, max_displacement=max_displacement, dtype=DTYPE)
     displaced = (points + np.broadcast_to(moved, points.shape)).astype(np.float64)
-    low = np.percentile(displaced, OUTLIER_PERCENT, axis=0).min(axis=0)
-    high = np.percentile(displaced, 100.0 - OUTLIER_PERCENT, axis=0).max(axis=0)
-    return [round(float(v), 3) for v in low], [round(float(v), 3) for v in high]
+    # Both percentiles in one call: one partition of the data, the same values.
+    low, high = np.percentile(displaced, (OUTLIER_PERCENT, 100.0 - OUTLIER_PERCENT), axis=0)
+    return [round(float(v), 3) for v in low.min(axis=0)], [round(float(v), 3) for v in high.max(axis=0)]

@@ -270,7 +270,17 @@ def shape_moving(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
     translation of the whole model, which changes nothing of its shape)."""
     parts = _components(behaviours, rows)
     strays = np.abs(parts - parts.mean(axis=2, keepdims=True)).max(axis=1) >= MOVES
-    return strays.mean(axis=1)
+    return _share_of_vertices(strays)
+
+
+def _share_of_vertices(flags: np.ndarray) -> np.ndarray:
+    """``flags.mean(axis=1)`` of booleans (rows, vertices, times), bit for bit:
+    counted by a float32 product with ones (exact below 2**24) and divided in
+    float64 as numpy's mean does.  The boolean mean along a strided axis was
+    about a tenth of a default step (profiled, issue 12)."""
+    vertices = flags.shape[1]
+    counts = np.ones(vertices, dtype=np.float32) @ flags.astype(np.float32)
+    return counts.astype(np.float64) / vertices
 
 
 def live(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
@@ -294,8 +304,11 @@ def _alike_any(shown: np.ndarray, features: np.ndarray, behaviours: Behaviours) 
         return False
     times = behaviours.times
     if times is not None:
-        differs = _components(behaviours, np.abs(shown - features)).max(axis=1) >= APART
-        apart = (differs.mean(axis=1) >= SHARE_MARGIN).sum(axis=1)
+        gaps = shown - features
+        np.abs(gaps, out=gaps)
+        parts = _components(behaviours, gaps)
+        differs = (parts[:, 0] if parts.shape[1] == 1 else parts.max(axis=1)) >= APART
+        apart = (_share_of_vertices(differs) >= SHARE_MARGIN).sum(axis=1)
         return bool((apart < math.ceil(times / 2)).any())
     squares = np.einsum("ij,ij->i", shown, shown) - 2.0 * (shown @ features) + float(features @ features)
     close = squares < APART**2 * features.size * 1.01 + 1e-3

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shapebreeder.evolution.extents import EXTENT_TIMES, displaced_box
+from shapebreeder.evolution.extents import EXTENT_TIMES, displaced_box, displaced_boxes
 from shapebreeder.expr.parse import parse
 from shapebreeder.expr.tree import Genome
 from shapebreeder.meshes import Mesh
@@ -70,3 +70,16 @@ def test_boxes_are_ordered_and_finite(text):
     low, high = displaced_box(uniform(text), cube(), 5.0)
     assert all(a <= b for a, b in zip(low, high))
     assert all(abs(v) <= 10.5 for v in low + high)
+
+
+def test_the_nine_at_once_are_each_alone():
+    # displaced_boxes samples the model once for a response's nine; each box is
+    # the one displaced_box gives alone, in every mode, with and without normals.
+    genomes = [uniform("x + sqrt(t)"), uniform("0"), Genome("axes", (parse("3"), parse("y * t"), parse("-2"))),
+               Genome("normal", (parse("sin(x) * 2"),))]
+    with_normals = cube(outliers=2)
+    without = Mesh(with_normals.vertices, None, with_normals.faces)
+    for mesh in (with_normals, without):
+        assert displaced_boxes(genomes, mesh, 4.0) == [displaced_box(g, mesh, 4.0) for g in genomes]
+    empty = Mesh(np.zeros((0, 3)), None, np.zeros((0, 3), dtype=np.int64))
+    assert displaced_boxes(genomes, empty, 5.0) == [None] * len(genomes)

@@ -1,8 +1,10 @@
+import numpy as np
+
 from shapebreeder.expr.parse import parse
 from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.forest import Forest
 from shapebreeder.evolution.samples import paper_grid
-from shapebreeder.evolution.showcase import choose_nine
+from shapebreeder.evolution.showcase import _share_of_vertices, choose_nine
 
 TREES = [
     "x", ["add", "x", 0.01], 0.01, ["mul", 0.001, "y"], "y", ["sin", "z"], ["neg", "x"], "t",
@@ -60,3 +62,14 @@ def test_cells_apart_on_a_few_vertices_only_are_look_alikes():
     texts = ["0.3 * sin(x)", "0.3 * sin(x) + floor(z * z / 24.5)", "0.3 * sin(x) + 0.5 * floor(z * z / 16)"]
     behaviours, members = model_setup(texts)
     assert choose_nine(behaviours, members, [], range(3), None).chosen == [0, 2]
+
+
+def test_share_of_vertices_is_the_boolean_mean_bit_for_bit():
+    # The showcase counts by a float32 product with ones (issue 12: the boolean
+    # mean along a strided axis was a tenth of a step); the shares it compares
+    # with SHARE_MARGIN must be exactly numpy's mean.
+    rng = np.random.default_rng(3)
+    for shape, density in (((27, 1000, 4), 0.02), ((1, 1000, 16), 0.5), ((3, 7, 2), 0.3), ((2, 16000, 1), 0.02)):
+        flags = rng.random(shape) < density
+        assert np.array_equal(_share_of_vertices(flags), flags.mean(axis=1))
+        assert _share_of_vertices(flags).dtype == np.float64
