@@ -33,6 +33,9 @@ _FUNCTIONS = dict(
     or getattr(numeric, "_FUNCTIONS", None)
     or {name: primitive.numpy for name, primitive in PRIMITIVES.items()}
 )
+# Products and quotients without their saturation where bounds show it cannot bite;
+# only where the table's function is numeric's fast one (what the rule assumes).
+_UNSATURATED = {name: f for name, f in numeric.UNSATURATED.items() if _FUNCTIONS.get(name) is numeric._FUNCTIONS[name]}
 
 
 class Behaviours:
@@ -55,6 +58,14 @@ class Behaviours:
         per_point = 3 if (mode == "axes" or self._with_normals) else 1
         self.size = samples.count * per_point
         self._values: dict[int, np.ndarray] = {}
+        # An upper bound of |value| per node (numeric.bound), kept past _trim: a
+        # node's values never change.
+        self._bounds: dict[int, float] = {}
+        with np.errstate(all="ignore"):
+            self._variable_bounds = {
+                name: float(np.abs(value).max(initial=0.0)) if np.isfinite(value).all() else float("inf")
+                for name, value in samples.variables.items()
+            }
         self._bytes = 0
         self._rows: dict[Member, tuple[np.ndarray, bool]] = {}
         self._rows_bytes = 0
@@ -82,20 +93,31 @@ class Behaviours:
                 stack.extend(key[1:])
         variables = self.samples.variables
         functions = _FUNCTIONS
+        bounds, bound, unsaturated, unsaturated_ok = self._bounds, numeric.bound, _UNSATURATED, numeric.unsaturated_ok
         added = 0
         with np.errstate(all="ignore"):
             for ident in sorted(missing):
                 key = nodes[ident]
-                if key[0] == CONSTANT:
+                name = key[0]
+                if name == CONSTANT:
                     value = np.asarray(key[1], dtype=DTYPE)
+                    bounds[ident] = abs(float(value))
                 elif len(key) == 1:
-                    value = variables[key[0]]
-                elif len(key) == 2:
-                    value = functions[key[0]](values[key[1]])
-                elif len(key) == 3:
-                    value = functions[key[0]](values[key[1]], values[key[2]])
+                    value = variables[name]
+                    bounds[ident] = self._variable_bounds[name]
                 else:
-                    value = functions[key[0]](*(values[c] for c in key[1:]))
+                    children = [bounds[c] for c in key[1:]]
+                    bounds[ident] = bound(name, children)
+                    # A product (quotient) far within SATURATION skips its saturation:
+                    # the same values, a third of the work (numeric.SAFE_BOUND).
+                    function = unsaturated[name] if name in unsaturated and unsaturated_ok(name, children) \
+                        else functions[name]  # fmt: skip
+                    if len(key) == 2:
+                        value = function(values[key[1]])
+                    elif len(key) == 3:
+                        value = function(values[key[1]], values[key[2]])
+                    else:
+                        value = function(*(values[c] for c in key[1:]))
                 values[ident] = value
                 added += value.nbytes
         self._bytes += added

@@ -111,6 +111,78 @@ _FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {name: primitive.numpy for na
 _FUNCTIONS.update({name: fast for name, fast in _FAST.items() if name in PRIMITIVES and _agrees_with_table(name, fast)})
 
 
+# --- Saturation that cannot bite, skipped -----------------------------------------
+#
+# A product's saturation (two more passes over its values: on float32 most of the
+# cost of a product, 11 us against 1.5 us for 4,000 values) changes nothing when
+# |a| |b| stays far below SATURATION.  An upper bound of |value| per node, carried
+# from its children, says so at the cost of a few float operations: a node whose
+# bound is within SAFE_BOUND skips it and gives the same values, bit for bit.
+# Every bound has a relative margin (float32 rounds each operation by 6e-8), and
+# a primitive without a rule here has no bound (inf): it is always saturated.
+SAFE_BOUND = SATURATION / 2
+_GROWTH = 1.0 + 1e-5
+_LOG_SMALL = -math.log(PROTECTION_EPSILON)  # the largest |log| of an argument not protected
+
+
+def _divide_unsaturated(a, b):
+    """``_divide`` where no quotient of an unprotected divisor can reach SATURATION."""
+    if b.ndim == 0:
+        return b.dtype.type(1.0) if abs(b) < PROTECTION_EPSILON else a / b
+    quotient = np.divide(a, b)
+    small = np.less(np.abs(b), PROTECTION_EPSILON)
+    if np.count_nonzero(small):
+        quotient = np.where(small, np.ones((), quotient.dtype), quotient)
+    return quotient
+
+
+def _bound_rules() -> dict[str, Callable[..., float]]:
+    rules: dict[str, Callable[..., float]] = {
+        "add": lambda a, b: (a + b) * _GROWTH,
+        "sub": lambda a, b: (a + b) * _GROWTH,
+        "neg": lambda a: a,
+        "floor": lambda a: a + 1.0,
+        "ceil": lambda a: a + 1.0,
+        "sqrt": lambda a: math.sqrt(a) * _GROWTH + 1e-30,
+        "log": lambda a: max(_LOG_SMALL, math.log(max(a, 1.0))) * _GROWTH,
+        "sin": lambda a: _GROWTH,
+        "cos": lambda a: _GROWTH,
+        "mul": lambda a, b: min(a * b * _GROWTH, SATURATION * _GROWTH),
+        # A protected quotient is 1, or |a| / |b| with |b| at least the protection.
+        "div": lambda a, b: max(1.0, min(a / PROTECTION_EPSILON * _GROWTH, SATURATION * _GROWTH)),
+    }
+    # Only rules for functions that are what the rules assume: numpy's own (add,
+    # sub, ...) or the fast equivalents checked against the table above.
+    expected = {"add": np.add, "sub": np.subtract, "neg": np.negative, "floor": np.floor, "ceil": np.ceil,
+                "sin": np.sin, "cos": np.cos, "sqrt": _sqrt, "log": _log, "mul": _multiply, "div": _divide}
+    return {name: rule for name, rule in rules.items() if name in _FUNCTIONS and _FUNCTIONS[name] is expected[name]}
+
+
+BOUND_RULES = _bound_rules()
+# Where a bound within SAFE_BOUND lets the saturation go: name -> the function without it.
+UNSATURATED: dict[str, Callable[..., np.ndarray]] = {
+    name: fast for name, fast in (("mul", np.multiply), ("div", _divide_unsaturated)) if name in BOUND_RULES
+}
+
+
+def bound(name: str, children: Sequence[float]) -> float:
+    """An upper bound of |value| of primitive ``name`` on children bounded by
+    ``children`` (inf if none is known)."""
+    rule = BOUND_RULES.get(name)
+    if rule is None or not all(math.isfinite(c) for c in children):
+        return math.inf
+    return rule(*children)
+
+
+def unsaturated_ok(name: str, children: Sequence[float]) -> bool:
+    """Whether ``UNSATURATED[name]`` gives exactly the table's values on children so bounded."""
+    if name == "mul":
+        return children[0] * children[1] * _GROWTH <= SAFE_BOUND
+    if name == "div":
+        return children[0] / PROTECTION_EPSILON * _GROWTH <= SAFE_BOUND
+    return False
+
+
 class Evaluator:
     """Evaluates trees over fixed variable arrays, caching shared subtrees.
 

@@ -173,3 +173,36 @@ def test_model_samples_spread_over_the_surface_by_area():
     assert np.array_equal(by_area(mesh.areas, len(xs) * 2, 40), by_area(mesh.areas, len(xs) * 2, 40))
     kept = meshes.subsample(mesh, 50)
     assert kept.areas is not None and len(kept.areas) == kept.vertex_count == 50
+
+
+def test_products_skip_saturation_only_where_it_cannot_bite(monkeypatch):
+    # Behaviours skips a product's (quotient's) saturation where the children's
+    # bounds keep it far below SATURATION (numeric.SAFE_BOUND): every node's bound
+    # must hold, and the values must be bit for bit those of the table's functions.
+    from shapebreeder.evolution import behaviour
+    from shapebreeder.evolution.samples import LOOP_TIMES
+
+    rng = random.Random(5)
+    trees = [gp.PrimitiveTree(gen_half_and_half(0, 6, rng)) for _ in range(300)]
+    big = ["mul", 1e6, ["mul", ["mul", 1e6, "x"], ["mul", 1e6, ["mul", 1e6, "y"]]]]  # near and past 1e20
+    trees_json = [big, ["div", big, ["sub", "x", "x"]], ["div", ["mul", 1e6, "t"], 1e-7], ["mul", big, big]]
+    for samples in (paper_grid(), model_samples(sphere_model(), LOOP_TIMES)):
+        forest = Forest()
+        converter = TreeConverter(forest)
+        roots = [converter.root(t) for t in trees] + [forest.add(t) for t in trees_json]
+        fast = Behaviours(forest, samples, "uniform", 5.0)
+        fast._ensure(roots)
+        with np.errstate(all="ignore"):
+            for ident, value in fast._values.items():
+                finite = np.abs(value[np.isfinite(value)])
+                assert np.isfinite(value).all() and float(finite.max(initial=0.0)) <= fast._bounds[ident], ident
+        monkeypatch.setattr(behaviour, "_UNSATURATED", {})
+        slow = Behaviours(forest, samples, "uniform", 5.0)
+        slow._ensure(roots)
+        monkeypatch.undo()
+        assert fast._values.keys() == slow._values.keys()
+        for ident in fast._values:
+            np.testing.assert_array_equal(fast._values[ident], slow._values[ident])
+            assert np.shape(fast._values[ident]) == np.shape(slow._values[ident])
+            assert np.asarray(fast._values[ident]).dtype == np.asarray(slow._values[ident]).dtype
+        assert sum(np.abs(fast._values[r]).max() >= 1e20 for r in roots[-4:]) >= 2  # the saturated path was taken
