@@ -191,7 +191,7 @@ class Behaviours:
             finite = good.all(axis=1)
             if not finite.all():
                 flat[~good] = 0.0
-            np.minimum(np.maximum(flat, -self.max_displacement, out=flat), self.max_displacement, out=flat)
+            numeric.clip(flat, -self.max_displacement, self.max_displacement, out=flat)
         self._trim()
         return flat, finite
 
@@ -259,7 +259,7 @@ class Behaviours:
                 value = self._values[root]
                 if not np.isfinite(value).all():
                     value = np.where(np.isfinite(value), value, np.zeros((), DTYPE))
-                row[...] = np.minimum(np.maximum(value, -limit), limit)
+                numeric.clip(value, -limit, limit, out=row)
         self._trim()
         return out.reshape(len(roots), -1)
 
@@ -346,7 +346,7 @@ class Behaviours:
                 if not good.all():
                     rows = np.where(np.isfinite(rows), rows, np.zeros((), DTYPE))
                 if normals is None:
-                    rows = np.minimum(np.maximum(rows, -limit), limit)
+                    rows = numeric.clip(rows, -limit, limit)
                 where = np.fromiter((index for index, _ in chunk), dtype=np.int64, count=len(chunk))
                 reach[where] = np.maximum(reach[where], np.abs(rows).max(axis=1) * stretch)
                 finite[where] &= good

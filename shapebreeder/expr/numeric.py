@@ -44,8 +44,45 @@ def grid_variables(n: int = 10, low: float = -10.0, high: float = 10.0, dtype=np
 # values only need to broadcast to the points.
 
 
+def _clip_by_min_max(value, low, high, out=None):
+    if out is None:
+        return np.minimum(np.maximum(value, low), high)
+    return np.minimum(np.maximum(value, low, out=out), high, out=out)
+
+
+def _clip_agrees(clip) -> bool:
+    """Whether ``clip`` gives minimum(maximum(...))'s values, signs, dtypes and types."""
+    special = (math.nan, math.inf, -math.inf, 0.0, -0.0, 1e-45, 4.9999995, 5.0, 5.0000005, -5.0000005,
+               1e20, 1.0000001e20, -1.1e20, 3e38, -3e38)  # fmt: skip
+    for dtype in (np.float32, np.float64):
+        column = np.array(special, dtype=dtype)
+        for value in (column, column.reshape(-1, 1), np.asarray(column[2]), column[3], column[6]):
+            for low, high in ((-5.0, 5.0), (-SATURATION, SATURATION)):
+                with np.errstate(all="ignore"):
+                    want, got = _clip_by_min_max(value, low, high), clip(value, low, high)
+                if type(want) is not type(got) or np.asarray(want).dtype != np.asarray(got).dtype:
+                    return False
+                if not (np.array_equal(want, got, equal_nan=True) and np.array_equal(np.signbit(want), np.signbit(got))):
+                    return False
+    return True
+
+
+def _clip_ufunc():
+    try:  # numpy's clip ufunc itself: np.clip's Python wrapper costs more than the work on small arrays
+        from numpy._core.umath import clip
+    except ImportError:
+        return None
+    return clip if _clip_agrees(clip) else None
+
+
+# clip(value, low, high[, out]): minimum(maximum(value, low), high) bit for bit, in
+# one pass.  numpy's float32 maximum is slow here (1.2 ms for 800,000 values against
+# 0.13 ms for the clip ufunc), and clamping is on every hot path.
+clip = _clip_ufunc() or _clip_by_min_max
+
+
 def _saturate(value):
-    return np.minimum(np.maximum(value, -SATURATION), SATURATION)
+    return clip(value, -SATURATION, SATURATION)
 
 
 def _multiply(a, b):
