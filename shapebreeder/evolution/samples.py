@@ -6,6 +6,7 @@ separate broadcast axes so a subtree that depends on few variables costs few val
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,8 +48,8 @@ class Samples:
     shape: tuple[int, ...]
     normals: np.ndarray | None = None
 
-    @property
-    def count(self) -> int:
+    @functools.cached_property
+    def count(self) -> int:  # cached: the showcase asks for it per comparison, np.prod costs microseconds
         return int(np.prod(self.shape))
 
 
