@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..expr.numeric import displacement
+from ..expr.numeric import Evaluator, displacement
 from ..expr.tree import Genome
 from .samples import DTYPE, model_samples
 
@@ -44,13 +44,19 @@ def displaced_boxes(genomes: Sequence[Genome], mesh: Any, max_displacement: floa
     points = np.stack([np.broadcast_to(samples.variables[axis], (count, times)) for axis in "xyz"], axis=-1)
     t = np.broadcast_to(samples.variables["t"], (count, times))
     normals = None if samples.normals is None else np.broadcast_to(samples.normals, (count, times, 3))
-    return [_box(genome, points, t, normals, max_displacement) for genome in genomes]
+    # The variables along their own axes (vertices, times): a subtree of x alone
+    # is 500 values, not 4,000, and the nine share one evaluator (and so their
+    # common subtrees); it broadcasts each tree's values to the points, so the
+    # displacements are the same, value for value.
+    evaluator = Evaluator({name: samples.variables[name] for name in ("x", "y", "z", "t")}, DTYPE)
+    return [_box(genome, points, t, normals, max_displacement, evaluator) for genome in genomes]
 
 
-def _box(genome: Genome, points, t, normals, max_displacement: float) -> tuple[list[float], list[float]]:
+def _box(genome: Genome, points, t, normals, max_displacement: float, evaluator) -> tuple[list[float], list[float]]:
     if genome.mode == "normal" and normals is None:
         normals = np.zeros(points.shape, dtype=DTYPE)
-    moved = displacement(genome, points, t=t, normals=normals, max_displacement=max_displacement, dtype=DTYPE)
+    moved = displacement(genome, points, t=t, normals=normals, max_displacement=max_displacement, dtype=DTYPE,
+                         evaluator=evaluator)  # fmt: skip
     displaced = (points + np.broadcast_to(moved, points.shape)).astype(np.float64)
     # Both percentiles in one call: one partition of the data, the same values.
     low, high = np.percentile(displaced, (OUTLIER_PERCENT, 100.0 - OUTLIER_PERCENT), axis=0)
