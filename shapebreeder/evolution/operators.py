@@ -15,6 +15,7 @@ mutNodeReplacement, with a step size): ``mut_constants`` and ``mut_point``.
 
 from __future__ import annotations
 
+import functools
 import math
 import random
 from typing import Callable, Sequence
@@ -48,10 +49,22 @@ def round_constant(value: float, digits: int | None) -> float:
     """``value`` to ``digits`` significant digits (None: unchanged), within the
     language's constant range.  The shortest text of the result is short:
     ``0.37``, not ``0.3712094817``, and reads back as exactly the same number."""
+    if type(value) is float and type(digits) is int:
+        return _rounded(value, digits)
+    return _round_constant(value, digits)
+
+
+def _round_constant(value: float, digits: int | None) -> float:
     value = max(-MAX_CONSTANT, min(MAX_CONSTANT, value))
     if digits is None or value == 0.0 or not math.isfinite(value):
         return value + 0.0  # no negative zero: "-0.0" reads oddly
     return float(f"{value:.{digits}g}") + 0.0
+
+
+# A pure function of its arguments, memoised: tidying rounds the same constants
+# over and over (formatting is ~1 us a call, 2.6 % of a default step).  Floats
+# only (0.0 and -0.0 round alike, NaN is never found); bounded, it holds numbers.
+_rounded = functools.lru_cache(maxsize=1 << 14)(_round_constant)
 
 
 def _leaf(rng: random.Random, digits: int | None = None) -> gp.Terminal:
