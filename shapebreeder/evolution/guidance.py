@@ -79,6 +79,16 @@ class Posterior:
                 self.choices.append((DISCOUNT**age, position[pick], np.array([position[pick], *shown])))
         recent = [position[p] for r in rounds[-RECENT_PICKS:] for p in r.picks]
         self.recent = np.array(list(dict.fromkeys(recent)))
+        # Choices with as many cells are scored together (one set of numpy calls
+        # per size, not per round); their terms are then summed in self.choices'
+        # order, so the scores are the same, bit for bit.
+        sizes: dict[int, list[np.ndarray]] = {}
+        self._order = []
+        for weight, _, cells in self.choices:
+            group = sizes.setdefault(len(cells), [])
+            self._order.append((weight, list(sizes).index(len(cells)), len(group)))
+            group.append(cells)
+        self._groups = [(count, np.stack(cells)) for count, cells in sizes.items()]
 
     def _distances(self, features: np.ndarray) -> np.ndarray:
         own = np.einsum("ij,ij->i", features, features).astype(np.float64)
@@ -89,10 +99,12 @@ class Posterior:
         """Negative log posterior (up to a constant) of each row of ``features``."""
         gaps = self._distances(features)
         out = gaps[:, self.recent].min(axis=1) / self.width
-        for weight, picked, cells in self.choices:
+        logs = []
+        for count, cells in self._groups:  # cells: (choices, count), the pick first
             u = -gaps[:, cells] / self.tau
-            top = u.max(axis=1, keepdims=True)
-            log_choice = u[:, 0] - (top[:, 0] + np.log(np.exp(u - top).sum(axis=1)))
-            likelihood = (1 - SLIP) * np.exp(log_choice) + SLIP / len(cells)
-            out -= weight * np.log(likelihood)
+            top = u.max(axis=2, keepdims=True)
+            log_choice = u[:, :, 0] - (top[:, :, 0] + np.log(np.exp(u - top).sum(axis=2)))
+            logs.append(np.log((1 - SLIP) * np.exp(log_choice) + SLIP / count))
+        for weight, group, column in self._order:
+            out -= weight * logs[group][:, column]
         return out

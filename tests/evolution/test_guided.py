@@ -195,6 +195,28 @@ def test_posterior_prefers_displacements_consistent_with_the_picks():
     assert scores[0] < scores[1]
 
 
+def test_posterior_scores_choices_of_one_size_together_bit_for_bit():
+    # Posterior.scores groups rounds by their number of cells (issue 12); the
+    # scores must be what scoring round after round gives, bit for bit.
+    from shapebreeder.evolution.guidance import SLIP
+
+    forest, behaviours = model_behaviours()
+    cells = add(forest, *(f"{0.1 * k} * sin(x + {k})" for k in range(1, 12)), "cos(y)", "0.5 * z * t")
+    rounds = [Round((cells[0],), tuple(cells[1:9])), Round((cells[3], cells[9]), tuple(cells[4:8])),
+              Round((cells[10],), tuple(cells[1:3])), Round((cells[11],), tuple(cells[2:10]))]
+    posterior = Posterior(behaviours, rounds, 0.5)
+    assert len(posterior._groups) >= 2  # rounds of several sizes
+    features = behaviours.batch(add(forest, *(f"{0.05 * k} * cos(x * y + {k})" for k in range(40))))[0]
+    gaps = posterior._distances(features)
+    want = gaps[:, posterior.recent].min(axis=1) / posterior.width
+    for weight, _, shown in posterior.choices:
+        u = -gaps[:, shown] / posterior.tau
+        top = u.max(axis=1, keepdims=True)
+        log_choice = u[:, 0] - (top[:, 0] + np.log(np.exp(u - top).sum(axis=1)))
+        want -= weight * np.log((1 - SLIP) * np.exp(log_choice) + SLIP / len(shown))
+    assert np.array_equal(posterior.scores(features), want)
+
+
 def test_a_slip_of_the_hand_is_one_click_from_undone(model):
     state = start(guided_params(), model=model)
     good = state.shown_ids[1]
