@@ -89,14 +89,14 @@ def plot(path: str, rows: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     populations = [r["population"] for r in rows]
-    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 5))
     for key, label in (("prototype", "prototype (DEAP, Python loop)"), ("paper", "engine, paper GA"),
                        ("guided", "engine, default (guided, human)")):  # fmt: skip
         left.plot(populations, [r[key] * 1e3 for r in rows], marker="o", label=label)
     left.set_xlabel("population")
     left.set_ylabel("CPU ms per step")
     left.set_yscale("log")
-    left.legend()
+    left.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     left.set_title("CPU per step")
     proto_100 = rows[0]["prototype"] if rows[0]["population"] == 100 else None
     right.plot(populations, [r["prototype"] / r["guided"] for r in rows], marker="o",
@@ -108,7 +108,7 @@ def plot(path: str, rows: list[dict]) -> None:
     right.set_yscale("log")
     right.set_xlabel("population")
     right.set_ylabel("times cheaper")
-    right.legend()
+    right.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     right.set_title("ratio")
     figure.tight_layout()
     figure.savefig(path, dpi=110)
@@ -121,7 +121,7 @@ def main() -> int:
     parser.add_argument("--plot", help="draw the curve into this PNG (matplotlib)")
     args = parser.parse_args()
     populations = (100, 300) if args.quick else POPULATIONS
-    repeats = 2 if args.quick else 5
+    repeats = 2 if args.quick else 7
     growth = 3 if args.quick else 10
     mesh = bench_step.human()
     rows = []
