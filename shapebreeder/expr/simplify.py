@@ -100,7 +100,9 @@ class Dag:
             return self.node((tree[0], *(self.add(child) for child in tree[1:])))
         if isinstance(tree, str):
             return self.node((tree,))
-        return self.node((CONSTANT, float(tree)))
+        # + 0.0: -0.0 is 0.0 (the table would take them for one key anyway, and
+        # no primitive tells them apart: |u| < epsilon divides to 1 either way).
+        return self.node((CONSTANT, float(tree) + 0.0))
 
     def tree(self, ident: int) -> Tree:
         key = self.nodes[ident]
@@ -204,8 +206,15 @@ class Simplifier:
         new = careful._simplify(ident, False)
         if new != ident and not self.checker.agrees(ident, new, False):
             self._reject("whole tree", ident, new)
-            return ident
+            return self._signs_only(ident)
         return new
+
+    def _signs_only(self, ident: int) -> int:
+        """``ident`` with only the bit-exact sign rule (``_signs``) applied throughout."""
+        key = self.store.nodes[ident]
+        if ident < self.fixed_below or len(key) == 1 or key[0] == CONSTANT:
+            return ident
+        return self._signs(self._node(key[0], *(self._signs_only(child) for child in key[1:])))
 
     # --- the walk -----------------------------------------------------------------
 
@@ -240,6 +249,9 @@ class Simplifier:
                 elif self.careful and not self.checker.agrees(rebuilt, result, exact):
                     self._reject(name, rebuilt, result)
                     result = rebuilt
+            # Whatever the rules above did or were refused (a longer sum can be
+            # taller): "a - 16.9 * g", never "a + -16.9 * g".
+            result = self._signs(result)
         self._done[(ident, exact)] = result
         self._done[(result, exact)] = result  # a fixed point: never rewritten again
         return result
@@ -287,6 +299,19 @@ class Simplifier:
         if key[0] == "mul" and (c := self._value(key[1])) is not None and c < 0:
             return self._node("mul", self._const(-c), key[2]) if c != -1.0 else key[2]
         return None
+
+    def _signs(self, ident: int) -> int:
+        """``a + (-u) -> a - u`` and ``a - (-u) -> a + u`` (u a constant, a
+        negation or a product led by a constant): bit for bit the same (negation
+        is exact, and so is (-c) g = -(c g)), never more nodes, never taller.
+        A negated quotient stays (``a + -0.8 / g``): with a small g it is 1."""
+        key = self._key(ident)
+        if key[0] not in ("add", "sub"):
+            return ident
+        inner = self._negative(key[2])
+        if inner is None:
+            return ident
+        return self._node("sub" if key[0] == "add" else "add", key[1], inner)
 
     def _integer_valued(self, ident: int) -> bool:
         key = self._key(ident)

@@ -5,6 +5,7 @@ never more nodes, text that parses back to the simplified tree."""
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 import pytest
@@ -89,6 +90,47 @@ def test_random_trees_keep_their_values_and_shrink(tree):
     # Where float32 rounding moves a floor or ceil by one, the values jump: rare
     # on fresh points, and the simplifier only allows rewrites bit-exact there.
     assert close.mean() >= 0.99 or size(simplified) == size(tree), (to_text(tree), to_text(simplified))
+
+
+@pytest.mark.parametrize(
+    "text, simplified",
+    [
+        # Shown after 20 picks (last session's screenshots): the collected sum
+        # would be taller than the tree, so the sum stays, but its signs do not.
+        ("-1.29 * z + 3.86 + -16.9 * log(z)", "-1.29 * z + 3.86 - 16.9 * log(z)"),
+        ("floor(x + -0.5 * y)", "floor(x - 0.5 * y)"),  # bit for bit, so under floor too
+        ("floor(x - -y)", "floor(x + y)"),
+        ("x + -0.0 / (y + 1)", "x + 0 / (y + 1)"),  # -0.0 is 0.0; 0 / small is 1, so it stays
+        ("x + -0.8 / y", "x + -0.8 / y"),  # y small: -0.8 / y is 1, so no sign leaves the quotient
+    ],
+)
+def test_no_sum_adds_a_negative_term(text, simplified):
+    assert to_text(simplify(parse(text))) == simplified
+
+
+def _negative_operand(node) -> bool:
+    if isinstance(node, float):
+        return node < 0 or math.copysign(1.0, node) < 0
+    return isinstance(node, list) and (node[0] == "neg" or (
+        node[0] == "mul" and isinstance(node[1], float) and node[1] < 0))  # fmt: skip
+
+
+def _subtrees(node):
+    yield node
+    if isinstance(node, list):
+        for child in node[1:]:
+            yield from _subtrees(child)
+
+
+@settings(max_examples=300, deadline=None)
+@given(trees(5))
+def test_random_trees_simplified_never_read_plus_minus(tree):
+    simplified = simplify(tree)
+    for node in _subtrees(simplified):
+        if isinstance(node, list) and node[0] in ("add", "sub"):
+            assert not _negative_operand(node[2]), (to_text(tree), to_text(simplified))
+        assert not (isinstance(node, float) and math.copysign(1.0, node) < 0 and node == 0)
+    assert parse(to_text(simplified)) == simplified
 
 
 def test_simplifying_twice_changes_nothing_more():
