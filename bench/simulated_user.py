@@ -94,6 +94,12 @@ CONFIGS["guided"] = ({}, None)  # the defaults: fitness guided, population 300
 # model without its vertices' areas, as before issue 11).
 CONFIGS["guided-by-index"] = ({}, None)
 BY_INDEX = {"guided-by-index"}
+# The default with another node budget (issue 13: how short the search keeps the
+# equations), and without the engine's simplification (stepping stones: PySR's
+# warning that simplifying at every step can cost the search).
+for _budget in (28, 30, 32):
+    CONFIGS[f"guided parsimony {_budget}"] = ({}, STRATEGIES["guided"].with_(parsimony=_budget))
+CONFIGS["guided unsimplified"] = ({}, STRATEGIES["guided"].with_(simplify=False))
 ABLATION = ("paper", *(name for name, _ in _STEPS), "+population 300")
 DEFAULT_CONFIGS = ("paper", "guided")
 

@@ -154,7 +154,7 @@ class _Run:
         """Members tidied and simplified (tidy.py, expr/simplify.py), so what is
         bred, stored and shown is the short form; only new trees are looked at.
         Simplification keeps the shape (checked), so this may follow measuring."""
-        if self.strategy.digits is None:
+        if self.strategy.digits is None or not self.strategy.simplify:
             return members
         self.tidy([])  # makes self._tidy
         assert self._tidy is not None

@@ -50,6 +50,10 @@ class Strategy:
       (None: only the language's limit per tree); offspring over it keep their
       parent's place, additive steps over it are not offered, and additive
       steps also offer the pick with one of its terms dropped.
+    - ``simplify``: with ``digits``, new members are simplified exactly
+      (expr/simplify.py) at the end of each generation, so the short form is
+      what is bred; off only to measure what that costs the search (stepping
+      stones; what is shown is simplified either way).
     """
 
     samples: str = "grid"
@@ -64,6 +68,7 @@ class Strategy:
     bred_share: float = 1.0
     additive: bool = False
     parsimony: int | None = None
+    simplify: bool = True
 
     def with_(self, **changes) -> "Strategy":
         return replace(self, **changes)
