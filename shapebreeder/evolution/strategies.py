@@ -74,10 +74,11 @@ class Strategy:
         return replace(self, **changes)
 
 
-# The guided strategy's node budget per individual (all trees together): about 110
-# characters of equation at most 145 after 20 picks, with no loss in how close the
-# simulated person gets (bench/simulated_user.py; docs/evolution.md).
-PARSIMONY = 36
+# The guided strategy's node budget per individual (all trees together): a median
+# of 93 characters of equation (at most 136) after 20 picks, with no loss in how
+# close the simulated person gets (36 gave 112; bench/simulated_user.py,
+# docs/evolution.md).
+PARSIMONY = 32
 
 PAPER = Strategy()
 GUIDED = Strategy(

@@ -375,3 +375,15 @@ def test_parsimony_keeps_bred_members_within_the_budget(model):
     sizes = [sum(state.forest.sizes[r] for r in member) for member in state.members]
     # Bred offspring keep within it; only what came in over it (fresh, and copies of such) may not.
     assert sorted(sizes)[len(sizes) // 2] <= 20 and state.generation == 6
+
+
+@pytest.mark.parametrize("simplify, text", [(True, "2 * x"), (False, "x + x")])
+def test_the_engine_simplifies_new_members_unless_told_not_to(model, simplify, text):
+    # Off only for the stepping-stone ablation (bench/simulated_user.py, 'guided unsimplified').
+    from shapebreeder.evolution.engine import _Run
+    from shapebreeder.expr.tree import to_text
+
+    run = _Run(guided_params(seed=3), Forest(), None, model, GUIDED.with_(simplify=simplify))
+    member = (run.forest.add(parse("x + x")),)
+    (out,) = run.simplify([member])
+    assert to_text(run.forest.tree(out[0])) == text
