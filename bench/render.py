@@ -57,6 +57,10 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWPORT = {"width": 900, "height": 900}
+# Pixels per CSS pixel; --scale below 1 draws the same page on a fraction of the
+# pixels (fill shrinks with its square, the vertex work stays): what is left of a
+# frame's cost then is per vertex.
+DEVICE_SCALE = [1.0]
 RATIO_TARGET = 0.8
 # The first tree's function, one line or with locals (glsl.tree_function): its body has no braces.
 SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{)[^}]*\}")
@@ -122,6 +126,13 @@ def breed(url: str, evolution_id: str, generations: int, seed: int = 1) -> None:
         api(url, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [rng.choice(shown)["id"]], "generations": 1})
 
 
+def operations(url: str, evolution_id: str) -> list[int]:
+    """GLSL operations per vertex of each of the nine shown (glsl.operations)."""
+    from shapebreeder.expr import glsl
+
+    return [glsl.operations(i["glsl"]) for i in api(url, "GET", f"/api/evolutions/{evolution_id}")["shown"]]
+
+
 def trivial_nine(route) -> None:
     """Answer a GET of the evolution with each displacement made (a)'s trivial one."""
     if route.request.method != "GET":
@@ -135,7 +146,7 @@ def trivial_nine(route) -> None:
 
 
 def app_page(browser, url: str, evolution_id: str, trivial: bool = False):
-    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=1)
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=DEVICE_SCALE[0])
     if trivial:
         page.route(f"**/api/evolutions/{evolution_id}", trivial_nine)
     page.goto(f"{url}/#/evolution/{evolution_id}")
@@ -144,7 +155,7 @@ def app_page(browser, url: str, evolution_id: str, trivial: bool = False):
 
 
 def plain_page(browser, url: str, width: int, height: int):
-    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=1)
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=DEVICE_SCALE[0])
     html = (STATIC / "bench.html").read_text()
     page.route("**/bench.html*", lambda route: route.fulfill(body=html, content_type="text/html"))
     page.goto(f"{url}/bench.html?width={width}&height={height}")
@@ -177,7 +188,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a smoke run: one short round")
     parser.add_argument("--generations", type=int, default=0,
                         help="a long run: also (e), a second evolution bred this many generations, against (c)")
+    parser.add_argument("--scale", type=float, default=1.0,
+                        help="device pixels per CSS pixel (e.g. 0.25: a sixteenth of the pixels, the same vertices)")
     args = parser.parse_args()
+    DEVICE_SCALE[0] = args.scale
     rounds, warmup, seconds, presses = (1, 1.0, 2.0, 2) if args.quick else (3, 2.0, 6.0, 10)
     for needed in (STATIC / "index.html", STATIC / "bench.html"):
         if not needed.is_file():
@@ -191,6 +205,7 @@ def main() -> None:
             long_id = create_evolution(url) if args.generations else None
             if long_id is not None:
                 breed(url, long_id, args.generations)
+            ops = {"own": operations(url, evolution_id), "long": operations(url, long_id) if long_id else []}
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 probe = app_page(browser, url, evolution_id)
@@ -226,15 +241,18 @@ def main() -> None:
     plain, app, own = (statistics.median(figures[k]) for k in ("plain", "app", "app_own"))
     ratio = app / plain if plain > 0 else float("nan")
     print(f"renderer: {renderer}")
-    print(f"canvas: {size[0]} x {size[1]} CSS px, the human, nine cells; median of {rounds} round(s)")
+    print(f"canvas: {size[0]} x {size[1]} CSS px at {args.scale:g} device px each, the human, nine cells; "
+          f"median of {rounds} round(s)")
     print(f"(a) plain three.js, one trivial displacement:     {plain:6.2f} frames/s")
     print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s")
     print(f"    ratio (b) / (a): {ratio:5.2f}   target >= {RATIO_TARGET}: {'met' if ratio >= RATIO_TARGET else 'NOT MET'}")
-    print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s   ({own / plain:4.2f} of (a))")
+    print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s   ({own / plain:4.2f} of (a)); "
+          f"GLSL operations per vertex, median {statistics.median(ops['own']):.0f} (max {max(ops['own'])})")
     if figures["long"]:
         long = statistics.median(figures["long"])
         print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s   "
-              f"({long / own:4.2f} of (c) at generation 0; target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'})")
+              f"({long / own:4.2f} of (c) at generation 0; target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'}); "
+              f"GLSL operations per vertex, median {statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
     print(f"(d) Next generation to the new nine on screen, {len(timings)} presses, ms (median, min-max):")
     for phase in ("request", "compile", "frame", "total"):
         values = [t[phase] for t in timings]
