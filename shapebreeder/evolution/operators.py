@@ -63,7 +63,8 @@ def _round_constant(value: float, digits: int | None) -> float:
 
 # A pure function of its arguments, memoised: tidying rounds the same constants
 # over and over (formatting is ~1 us a call, 2.6 % of a default step).  Floats
-# only (0.0 and -0.0 round alike, NaN is never found); bounded, it holds numbers.
+# only: 0.0 and -0.0 share a key and round alike, NaN gives NaN either way.  It holds
+# numbers, not any evolution's state.
 _rounded = functools.lru_cache(maxsize=1 << 14)(_round_constant)
 
 
