@@ -60,6 +60,11 @@ class Forest:
         elif len(key) == 2:
             self.heights.append(1 + self.heights[key[1]])
             self.sizes.append(1 + self.sizes[key[1]])
+        elif len(key) == 3:  # binary, the most common: no generators (a few % of a step in all)
+            heights, sizes = self.heights, self.sizes
+            left, right = key[1], key[2]
+            heights.append(1 + (heights[left] if heights[left] > heights[right] else heights[right]))
+            sizes.append(1 + sizes[left] + sizes[right])
         else:
             self.heights.append(1 + max(self.heights[c] for c in key[1:]))
             self.sizes.append(1 + sum(self.sizes[c] for c in key[1:]))
