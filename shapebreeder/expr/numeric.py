@@ -206,7 +206,8 @@ def bound(name: str, children: Sequence[float]) -> float:
     """An upper bound of |value| of primitive ``name`` on children bounded by
     ``children`` (inf if none is known)."""
     rule = BOUND_RULES.get(name)
-    if rule is None or not all(math.isfinite(c) for c in children):
+    # Bounds are never negative or NaN, so their sum is finite only if each is.
+    if rule is None or not sum(children) < math.inf:
         return math.inf
     return rule(*children)
 
