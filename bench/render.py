@@ -190,9 +190,15 @@ def main() -> None:
                         help="a long run: also (e), a second evolution bred this many generations, against (c)")
     parser.add_argument("--scale", type=float, default=1.0,
                         help="device pixels per CSS pixel (e.g. 0.25: a sixteenth of the pixels, the same vertices)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="frames counted over this long per figure and round (default 6): at 1-2 frames/s, "
+                             "6 s is 6-12 frames, so one frame more or less is 10 %%")
+    parser.add_argument("--rounds", type=int, default=None, help="rounds of (a), (b), (c), (e) (default 3, 1 with --quick)")
     args = parser.parse_args()
     DEVICE_SCALE[0] = args.scale
     rounds, warmup, seconds, presses = (1, 1.0, 2.0, 2) if args.quick else (3, 2.0, 6.0, 10)
+    rounds = args.rounds or rounds
+    seconds = args.seconds or seconds
     for needed in (STATIC / "index.html", STATIC / "bench.html"):
         if not needed.is_file():
             sys.exit(f"{needed} is missing: run `cd web && npm run build`")
