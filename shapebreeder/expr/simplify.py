@@ -290,7 +290,9 @@ class Simplifier:
         return self.store.node((name, *children))
 
     def _negative(self, ident: int) -> int | None:
-        """u if ``ident`` is -u, c < 0 (then |c|), or (c < 0) * g (then |c| * g)."""
+        """u if ``ident`` is -u, c < 0 (then |c|), (c < 0) * g (then |c| * g, also
+        along a product chain), or p - q with p one of these (then |p| + q:
+        -p - q = -(p + q) bit for bit)."""
         key = self._key(ident)
         if key[0] == "neg":
             return key[1]
@@ -298,6 +300,11 @@ class Simplifier:
             return self._const(-key[1])
         if key[0] == "mul" and (c := self._value(key[1])) is not None and c < 0:
             return self._node("mul", self._const(-c), key[2]) if c != -1.0 else key[2]
+        if key[0] == "mul" and self._key(key[1])[0] == "mul" and (inner := self._negative(key[1])) is not None:
+            return self._node("mul", inner, key[2])  # a product chain led by c < 0: "0.19 * t * z"
+        if key[0] == "sub" and self._key(key[1])[0] != "sub" and (inner := self._negative(key[1])) is not None:
+            # The constant last, as sums are written: "y + 0.786".
+            return self._node("add", *((key[2], inner) if self._value(inner) is not None else (inner, key[2])))
         return None
 
     def _signs(self, ident: int) -> int:

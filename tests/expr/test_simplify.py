@@ -101,6 +101,9 @@ def test_random_trees_keep_their_values_and_shrink(tree):
         ("floor(x + -0.5 * y)", "floor(x - 0.5 * y)"),  # bit for bit, so under floor too
         ("floor(x - -y)", "floor(x + y)"),
         ("x + -0.0 / (y + 1)", "x + 0 / (y + 1)"),  # -0.0 is 0.0; 0 / small is 1, so it stays
+        ("sqrt((log(z) - (-0.786 - y)) * x)", "sqrt((log(z) + (y + 0.786)) * x)"),  # -c - y = -(c + y), bit for bit
+        ("cos(-0.5 - y)", "cos(y + 0.5)"),
+        ("floor(log(y) - -0.19 * t * z)", "floor(log(y) + 0.19 * t * z)"),  # a product chain led by c < 0
         ("x + -0.8 / y", "x + -0.8 / y"),  # y small: -0.8 / y is 1, so no sign leaves the quotient
     ],
 )
@@ -112,7 +115,9 @@ def _negative_operand(node) -> bool:
     if isinstance(node, float):
         return node < 0 or math.copysign(1.0, node) < 0
     return isinstance(node, list) and (node[0] == "neg" or (
-        node[0] == "mul" and isinstance(node[1], float) and node[1] < 0))  # fmt: skip
+        node[0] == "mul" and isinstance(node[1], float) and node[1] < 0) or (
+        node[0] == "mul" and isinstance(node[1], list) and node[1][0] == "mul" and _negative_operand(node[1])) or (
+        node[0] == "sub" and not (isinstance(node[1], list) and node[1][0] == "sub") and _negative_operand(node[1])))  # fmt: skip
 
 
 def _subtrees(node):
