@@ -54,6 +54,9 @@ def start(watched: Watched, base_url: str, params: dict = FAST):
     page.evaluate("window.__shapebreeder.setTime(1.0)")
     start_from_dialog(page, params)
     wait_idle(page, 0)
+    # The history strip appears once the lineage has loaded, and the grid above it
+    # shrinks then: wait for it, or a click aimed at a cell can land beside it.
+    page.wait_for_function(HISTORY_SHOWN)
     return page
 
 
@@ -460,6 +463,10 @@ CAMERAS_FOLLOW = """() => { const v = window.__shapebreeder.view();
   return v.cameras.every((c) => [0, 1, 2].every((k) => Math.abs(c[k] - v.position[k]) < 1e-9)); }"""
 
 
+HISTORY_SHOWN = "() => document.querySelector('#history:not([hidden]) .history-tile') !== null"
+CANVAS_SIZE = "() => { const c = document.getElementById('view'); return [c.width, c.height]; }"
+
+
 def reset_view(page) -> None:
     page.keyboard.press("r")
     page.wait_for_function(CAMERAS_FOLLOW)
@@ -492,6 +499,7 @@ def test_a_drag_in_one_cell_turns_all_nine_and_picks_nothing(watched: Watched, l
 def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
     page = start(watched, live_server)
     first = read_canvas(page)
+    size = page.evaluate(CANVAS_SIZE)
     pose = page.evaluate("window.__shapebreeder.view()")
     for key in ("ArrowLeft", "w", "+"):
         page.keyboard.press(key)
@@ -503,6 +511,8 @@ def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
     # Back where it started: the same pose, and no cell apart by a visible step (not bit
     # for bit: the history strip's pictures are drawn by the same renderer between frames).
     back = read_canvas(page)
+    # The grid kept its size: the history strip holds its height from the first nine on.
+    assert page.evaluate(CANVAS_SIZE) == size
     assert all(differing_fraction(a, b) < MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], back["cells"]))
     no_errors(watched)
 
