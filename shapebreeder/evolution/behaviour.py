@@ -93,7 +93,7 @@ class Behaviours:
                 stack.extend(key[1:])
         variables = self.samples.variables
         functions = _FUNCTIONS
-        bounds, bound, unsaturated, unsaturated_ok = self._bounds, numeric.bound, _UNSATURATED, numeric.unsaturated_ok
+        bounds, bound, unsaturated, safe = self._bounds, numeric.bound, _UNSATURATED, numeric.SAFE_BOUND
         added = 0
         with np.errstate(all="ignore"):
             for ident in sorted(missing):
@@ -110,7 +110,7 @@ class Behaviours:
                     bounds[ident] = bound(name, children)
                     # A product (quotient) far within SATURATION skips its saturation:
                     # the same values, a third of the work (numeric.SAFE_BOUND).
-                    function = unsaturated[name] if name in unsaturated and unsaturated_ok(name, children) \
+                    function = unsaturated[name] if name in unsaturated and bounds[ident] <= safe \
                         else functions[name]  # fmt: skip
                     if len(key) == 2:
                         value = function(values[key[1]])

@@ -196,7 +196,8 @@ def _bound_rules() -> dict[str, Callable[..., float]]:
 
 
 BOUND_RULES = _bound_rules()
-# Where a bound within SAFE_BOUND lets the saturation go: name -> the function without it.
+# Where a node's bound is within SAFE_BOUND its saturation may go: name -> the function
+# without it (the same values on children so bounded).
 UNSATURATED: dict[str, Callable[..., np.ndarray]] = {
     name: fast for name, fast in (("mul", np.multiply), ("div", _divide_unsaturated)) if name in BOUND_RULES
 }
@@ -210,15 +211,6 @@ def bound(name: str, children: Sequence[float]) -> float:
     if rule is None or not sum(children) < math.inf:
         return math.inf
     return rule(*children)
-
-
-def unsaturated_ok(name: str, children: Sequence[float]) -> bool:
-    """Whether ``UNSATURATED[name]`` gives exactly the table's values on children so bounded."""
-    if name == "mul":
-        return children[0] * children[1] * _GROWTH <= SAFE_BOUND
-    if name == "div":
-        return children[0] / PROTECTION_EPSILON * _GROWTH <= SAFE_BOUND
-    return False
 
 
 class Evaluator:
