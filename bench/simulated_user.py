@@ -100,6 +100,9 @@ BY_INDEX = {"guided-by-index"}
 for _budget in (28, 30, 32):
     CONFIGS[f"guided parsimony {_budget}"] = ({}, STRATEGIES["guided"].with_(parsimony=_budget))
 CONFIGS["guided unsimplified"] = ({}, STRATEGIES["guided"].with_(simplify=False))
+# The default with a cell between the pick and the pick before it in each nine
+# (issue 11: a way back for a person whose pick said little).
+CONFIGS["guided blend"] = ({}, STRATEGIES["guided"].with_(blend=0.5))
 ABLATION = ("paper", *(name for name, _ in _STEPS), "+population 300")
 DEFAULT_CONFIGS = ("paper", "guided")
 

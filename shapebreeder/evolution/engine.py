@@ -183,9 +183,11 @@ class _Run:
         pairs = [scores[m] for m in members]
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
-    def showcase(self, members: list[Member], forced: list[int], ranked: Sequence[int], reach) -> Showcase:
+    def showcase(
+        self, members: list[Member], forced: list[int], ranked: Sequence[int], reach, offered: Sequence[int] = ()
+    ) -> Showcase:
         choose = choose_diverse if self.strategy.showcase == "diverse" else choose_nine
-        return choose(self.behaviours, members, forced, ranked, reach, self.params.shown, self.view)
+        return choose(self.behaviours, members, forced, ranked, reach, self.params.shown, self.view, offered=offered)
 
     def fill(
         self, showcase: Showcase, members: list[Member], ids: list[str], replaceable: list[int], next_id: int
@@ -249,7 +251,9 @@ def step(
     index = {ident: k for k, ident in enumerate(state.ids)}
     forced_ids = list(dict.fromkeys(picks + state.pending_seeds))
     pick_members = [state.members[index[i]] for i in picks]
-    step_size, rounds = _guidance(strategy, state, picks, pick_members, index)
+    # The blend cell of the last nine picked: the person took back part of the step.
+    taken_back = bool(strategy.blend) and _blend_cell(run, state.rounds, strategy.blend) in pick_members
+    step_size, rounds = _guidance(strategy, state, picks, pick_members, index, taken_back)
     size = INITIAL_STEP if step_size is None else step_size
     posterior = Posterior(run.behaviours, rounds, size) if strategy.history else None
     # Earlier picks survive too when the picks are remembered (not forced on show:
@@ -276,6 +280,17 @@ def step(
         members = keep + [members[k] for k in survivors] + offspring
         ids = keep_ids + [ids[k] for k in survivors] + [str(n) for n in range(next_id, next_id + bred)]
         next_id += bred
+    offered = []
+    blended = _blend_cell(run, rounds, strategy.blend) if strategy.blend else None
+    if blended is not None:
+        if blended in members:
+            offered = [members.index(blended)]
+        else:  # in place of the member the search likes least
+            fitness, _ = run.fitness(members, pick_members, posterior)
+            worst = max(range(len(keep_ids), len(members)), key=lambda k: (fitness[k], k))
+            members[worst], ids[worst] = blended, str(next_id)
+            next_id += 1
+            offered = [worst]
     fitness, reach = run.fitness(members, pick_members, posterior)
     forced = list(range(len(forced_ids)))
     ranked = [k for k in np.argsort(fitness, kind="stable").tolist() if k >= len(forced)]
@@ -285,7 +300,7 @@ def step(
         previous = keep_ids.index(keep_ids[len(forced_ids)])
         if members[previous] in rounds[-2].picks:
             ranked = [previous] + [k for k in ranked if k != previous]
-    showcase = run.showcase(members, forced, ranked, reach)
+    showcase = run.showcase(members, forced, ranked, reach, [k for k in offered if k not in forced])
     shown_set = set(showcase.chosen)
     replaceable = [k for k in ranked if k not in shown_set]
     next_id = run.fill(showcase, members, ids, replaceable, next_id)
@@ -311,9 +326,24 @@ def _earlier_picks(state: State, rounds: list[Round], exclude: set[str]) -> list
     return out[:EARLIER_PICKS]
 
 
-def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: list[Member], index: dict):
+def _blend_cell(run: _Run, rounds: Sequence[Round], r: float) -> Member | None:
+    """The cell between the latest pick and the latest other one before it
+    (``Strategy.blend``), or None."""
+    if not rounds:
+        return None
+    after = rounds[-1].picks[0]
+    before = next((r_.picks[0] for r_ in reversed(rounds[:-1]) if r_.picks[0] != after), None)
+    return None if before is None else proposals.blend(run, before, after, r)
+
+
+def _guidance(
+    strategy: Strategy, state: State, picks: list[str], pick_members: list[Member], index: dict,
+    taken_back: bool = False,
+):  # fmt: skip
     """(step size for this step, the rounds remembered after it); ``index``:
-    the state's ids to their positions.
+    the state's ids to their positions.  ``taken_back``: the person picked the
+    blend cell (a smaller last step), which shrinks the step as picking the same
+    again does.
 
     The step size shrinks when the person picks again what they picked last time
     (nothing shown was better: the steps were too big) and grows when they pick
@@ -322,8 +352,8 @@ def _guidance(strategy: Strategy, state: State, picks: list[str], pick_members: 
     (the nine then show bolder changes again)."""
     size = INITIAL_STEP if state.step_size is None else state.step_size
     if strategy.adaptive_step and state.rounds:
-        again = any(member in state.rounds[-1].picks for member in pick_members)
-        if again and size <= STEP_RANGE[0]:
+        again = taken_back or any(member in state.rounds[-1].picks for member in pick_members)
+        if again and not taken_back and size <= STEP_RANGE[0]:
             size = STEP_RESTART
         else:
             size = min(max(size * (STEP_SHRINK if again else STEP_GROW), STEP_RANGE[0]), STEP_RANGE[1])

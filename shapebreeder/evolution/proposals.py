@@ -187,6 +187,28 @@ def extend(run, offspring: list[Member], picks: list[Member], posterior: Posteri
     return out
 
 
+def blend(run, before: Member, after: Member, r: float) -> Member | None:
+    """``(1 - r) * before + r * after``, tree by tree (trees equal in both kept),
+    tidied and simplified; None when it is either of them or does not fit the
+    budget (simplification shrinks a blend of a step to the step's own size:
+    ``0.5 * A + 0.5 * (A + c g)`` is ``A + 0.5 c g``)."""
+    if before == after:
+        return None
+    forest, digits = run.forest, run.strategy.digits
+    weights = [forest.node((CONSTANT, round_constant(w, digits))) for w in (1.0 - r, r)]
+    roots = []
+    for a, b in zip(before, after):
+        if a == b:
+            roots.append(a)
+            continue
+        parts = [forest.node(("mul", w, root)) for w, root in zip(weights, (a, b))]
+        roots.append(forest.node(("add", *parts)))
+    member = run.simplify(run.tidy([tuple(roots)]))[0]
+    if member in (before, after) or not run.fits(member, EXTEND_MAX_NODES):
+        return None
+    return member
+
+
 def dropped_terms(forest, pick: Member) -> list[Member]:
     """The pick with one term of one tree's top sum dropped (a backward step:
     with a node budget, a shrinking path the remembered rounds may prefer)."""

@@ -147,14 +147,22 @@ class Showcase:
 
 
 def _with_forced(
-    behaviours: Behaviours, members: list[Member], forced: Iterable[int], count: int, view: Behaviours | None
+    behaviours: Behaviours,
+    members: list[Member],
+    forced: Iterable[int],
+    count: int,
+    view: Behaviours | None,
+    offered: Iterable[int] = (),
 ) -> Showcase:
-    """A showcase holding the forced indices first (up to ``count``)."""
+    """A showcase holding the forced indices first (up to ``count``), then the
+    ``offered`` ones that are live and distinct (``Showcase.offer``)."""
     showcase = Showcase(behaviours, count, view)
     for index in forced:
         if showcase.full:
             break
         showcase.force(index, members[index])
+    for index in offered:
+        showcase.offer(index, members[index])
     return showcase
 
 
@@ -166,12 +174,14 @@ def choose_nine(
     reach: np.ndarray | None,
     count: int = 9,
     view: Behaviours | None = None,
+    offered: Iterable[int] = (),
 ) -> Showcase:
-    """Forced indices first (up to ``count``), then live, distinct ones from
-    ``ranked`` (best first).  The result may be short of ``count``: the caller
-    fills it with fresh individuals through ``Showcase.offer``.  ``view``: where
-    the showcase checks what it shows (see the module's docstring), or None."""
-    showcase = _with_forced(behaviours, members, forced, count, view)
+    """Forced indices first (up to ``count``), then the ``offered`` ones if live
+    and distinct, then live, distinct ones from ``ranked`` (best first).  The
+    result may be short of ``count``: the caller fills it with fresh individuals
+    through ``Showcase.offer``.  ``view``: where the showcase checks what it
+    shows (see the module's docstring), or None."""
+    showcase = _with_forced(behaviours, members, forced, count, view, offered)
     for index in ranked:
         if showcase.full or showcase.examined >= MAX_EXAMINED:
             break
@@ -188,8 +198,10 @@ def choose_diverse(
     count: int = 9,
     view: Behaviours | None = None,
     pool: int = 0,
+    offered: Iterable[int] = (),
 ) -> Showcase:
-    """Forced indices first, then one individual from each cluster of the best
+    """Forced indices first, then the ``offered`` ones if live and distinct
+    (as ``choose_nine``), then one individual from each cluster of the best
     ``pool`` live, distinct candidates of ``ranked``: the nine show different
     directions, not nine shades of the best.
 
@@ -198,7 +210,7 @@ def choose_diverse(
     rounds); each cluster shows its best-ranked member.  The result may be short
     of ``count``, as with ``choose_nine``.
     """
-    showcase = _with_forced(behaviours, members, forced, count, view)
+    showcase = _with_forced(behaviours, members, forced, count, view, offered)
     slots = count - len(showcase.chosen)
     pool = pool or DIVERSE_POOL * max(1, slots)
     candidates: list[int] = []

@@ -54,6 +54,13 @@ class Strategy:
       (expr/simplify.py) at the end of each generation, so the short form is
       what is bred; off only to measure what that costs the search (stepping
       stones; what is shown is simplified either way).
+    - ``blend``: r > 0 puts in each nine (when it fits the budget and looks
+      different) the cell ``(1 - r) * A + r * B`` between the pick B and the
+      pick before it A (Moraglio's geometric semantic blend, simplified: after
+      an additive step ``B = A + c g`` it is ``A + r c g``), a smaller version
+      of the last step, so a person whose pick said little can take some of it
+      back; picking that cell shrinks the step as picking the same again does.
+      0: no such cell.
     """
 
     samples: str = "grid"
@@ -69,6 +76,7 @@ class Strategy:
     additive: bool = False
     parsimony: int | None = None
     simplify: bool = True
+    blend: float = 0.0
 
     def with_(self, **changes) -> "Strategy":
         return replace(self, **changes)

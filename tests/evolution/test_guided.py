@@ -387,3 +387,42 @@ def test_the_engine_simplifies_new_members_unless_told_not_to(model, simplify, t
     member = (run.forest.add(parse("x + x")),)
     (out,) = run.simplify([member])
     assert to_text(run.forest.tree(out[0])) == text
+
+
+def test_a_blend_of_a_step_is_half_the_step_and_lies_between(model):
+    # Strategy.blend: (1 - r) A + r B, simplified; after an additive step it is that step, shorter.
+    from shapebreeder.evolution.engine import _Run
+    from shapebreeder.evolution.proposals import blend
+    from shapebreeder.expr.tree import to_text
+
+    run = _Run(guided_params(seed=3), Forest(), None, model, GUIDED.with_(blend=0.5))
+    before = (run.forest.add(parse("sin(x) + 0.3 * y")),)
+    after = (run.forest.add(parse("sin(x) + 0.3 * y + 0.8 * z")),)
+    middle = blend(run, before, after, 0.5)
+    assert to_text(run.forest.tree(middle[0])) == "sin(x) + 0.3 * y + 0.4 * z"
+    rows = run.behaviours.batch([before, middle, after])[0].astype(np.float64)
+    inside = (np.abs(rows) < run.params.max_displacement).all(axis=0)  # where nothing is clamped
+    assert inside.mean() > 0.5
+    assert np.allclose(rows[1][inside], (rows[0][inside] + rows[2][inside]) / 2, atol=1e-4)
+    assert blend(run, before, before, 0.5) is None
+
+
+def test_the_blend_cell_is_shown_and_picking_it_shrinks_the_step(model):
+    strategy = GUIDED.with_(blend=0.5)
+    state = start(guided_params(seed=5), model=model, strategy=strategy)
+    for k in (1, 4):
+        state = step(state, [state.shown_ids[k]], model=model, strategy=strategy)
+    previous, pick = (state.rounds[-2].picks[0], state.rounds[-1].picks[0])
+    members = {state.ids[k]: m for k, m in enumerate(state.members)}
+    shown = [members[i] for i in state.shown_ids]
+    from shapebreeder.evolution.engine import _Run, _blend_cell
+
+    run = _Run(state.params, state.forest.copy(), state.random_state, model, strategy)
+    cell = _blend_cell(run, state.rounds, 0.5)
+    assert cell is not None and cell not in (previous, pick)
+    assert cell in shown  # the same forest ids: the state's forest holds it
+    taken_back = step(state, [state.shown_ids[shown.index(cell)]], model=model, strategy=strategy)
+    other = next(i for i, m in zip(state.shown_ids, shown) if m not in (cell, pick, previous))
+    moved_on = step(state, [other], model=model, strategy=strategy)
+    assert taken_back.step_size < state.step_size < moved_on.step_size
+    assert GUIDED.blend == 0.0  # an option, off by default
