@@ -60,7 +60,8 @@ class Strategy:
       an additive step ``B = A + c g`` it is ``A + r c g``), a smaller version
       of the last step, so a person whose pick said little can take some of it
       back; picking that cell shrinks the step as picking the same again does.
-      0: no such cell.
+      0 (the default): no such cell.  Measured on issue 11's benchmark: no help
+      across its simulated people (docs/evolution.md, "What did not help").
     """
 
     samples: str = "grid"
