@@ -61,11 +61,20 @@ export class HistoryStrip {
       return;
     }
     const token = ++this.token;
+    const fallback: Segment[] = [{ id: evolution.id, numbers: [evolution.generation] }];
+    if (this.root.hidden) {
+      // Shown at once, with the latest generation alone until the lineage answers:
+      // the strip's height is there from the first frame, so the grid above it
+      // never shrinks under a person's first look or click.
+      this.root.hidden = false;
+      this.shownKey = JSON.stringify([fallback, viewing]);
+      this.render(fallback, evolution.id, viewing);
+    }
     let segments: Segment[];
     try {
       segments = await this.actions.lineage.of(evolution);
     } catch {
-      segments = [{ id: evolution.id, numbers: [evolution.generation] }];
+      segments = fallback;
     }
     if (token !== this.token) return;
     const key = JSON.stringify([segments, viewing]);
