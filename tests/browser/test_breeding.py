@@ -54,9 +54,6 @@ def start(watched: Watched, base_url: str, params: dict = FAST):
     page.evaluate("window.__shapebreeder.setTime(1.0)")
     start_from_dialog(page, params)
     wait_idle(page, 0)
-    # The history strip appears once the lineage has loaded, and the grid above it
-    # shrinks then: wait for it, or a click aimed at a cell can land beside it.
-    page.wait_for_function(HISTORY_SHOWN)
     return page
 
 
@@ -461,9 +458,6 @@ def test_the_equation_can_be_copied(watched: Watched, live_server):
 # After R the shared view is reset and framed at once; the nine cameras follow it at the next frame.
 CAMERAS_FOLLOW = """() => { const v = window.__shapebreeder.view();
   return v.cameras.every((c) => [0, 1, 2].every((k) => Math.abs(c[k] - v.position[k]) < 1e-9)); }"""
-
-
-HISTORY_SHOWN = "() => document.querySelector('#history:not([hidden]) .history-tile') !== null"
 CANVAS_SIZE = "() => { const c = document.getElementById('view'); return [c.width, c.height]; }"
 
 

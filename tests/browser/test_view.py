@@ -5,6 +5,8 @@ Uses the fixtures of conftest.py and the page helpers of test_breeding.py.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from test_breeding import FAST, api, cell_point, click_cell, no_errors, state, wait_idle, watched  # noqa: F401
@@ -152,6 +154,32 @@ def test_the_history_strip_shows_each_generations_picks_and_a_branch_as_a_fork(w
     page.locator("#history .history-fork").click()
     wait_idle(page)
     assert state(page)["evolutionId"] == root["id"] and state(page)["generation"] == 3
+    no_errors(watched)
+
+
+def test_the_grid_keeps_its_size_while_the_history_loads(watched, live_server):
+    """The strip holds its height from the first nine on: a slow lineage answer
+    (held back 1.5 s here) must not shrink the grid under a first look or click."""
+    page = watched.page
+    evolution = api(live_server, "POST", "/api/evolutions", {"params": {**FAST, "seed": 10}})
+    current = evolution
+    for _ in range(3):
+        current = api(live_server, "POST", f"/api/evolutions/{evolution['id']}/steps", {"picks": [current["shown"][0]["id"]]})
+
+    def slow(route):
+        time.sleep(1.5)
+        route.continue_()
+
+    page.route(f"**/api/evolutions/{evolution['id']}/generations", slow)
+    size = "(() => { const c = document.getElementById('view'); const h = document.getElementById('history');" \
+           " return [c.clientWidth, c.clientHeight, h.hidden, h.offsetHeight]; })()"
+    page.goto(f"{live_server}/#/evolution/{evolution['id']}")
+    page.wait_for_function("() => window.__shapebreeder !== undefined && window.__shapebreeder.ready === true")
+    first = page.evaluate(size)
+    assert first[2] is False, "the strip is shown with the first nine"
+    wait_pictures(page, 2)
+    assert len(tiles(page)) == 4
+    assert page.evaluate(size) == first, "the grid and the strip kept their sizes"
     no_errors(watched)
 
 
