@@ -7,7 +7,7 @@ from datetime import timezone
 
 from flask import Blueprint, Response, request
 
-from ..meshes import parse_model
+from ..meshes import parse_model, require_surface
 from ..storage import models as store
 from .context import database
 from .endpoints import endpoint
@@ -58,6 +58,7 @@ def get_model(model_id: str):
           })
 def upload(body: ModelIn):
     mesh = parse_model(body.model)
+    require_surface(mesh)
     try:
         # Stored as strict JSON, so every client can read it back.
         geometry = json.dumps(body.model, separators=(",", ":"), allow_nan=False)

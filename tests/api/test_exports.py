@@ -83,9 +83,10 @@ def test_bad_bakes_are_problems(client, body, status, field):
 def test_too_many_frames_for_a_large_model_say_how_many(client):
     # human has 13,524 vertices: at most 5,000,000 / 13,524 = 369 frames, so 241 is allowed;
     # a 30,000-vertex upload allows 166.
-    grid = np.stack(np.meshgrid(np.arange(100.0), np.arange(100.0), np.arange(3.0)), -1).reshape(-1, 3)
+    # Points at random, so each triple is a triangle with some area (an upload needs a surface).
+    points = np.round(np.random.default_rng(3).uniform(0, 100, (30_000, 3)), 2)
     model = {"data": {"attributes": {"position": {"itemSize": 3, "type": "Float32Array",
-                                                  "array": grid[: 30_000].ravel().tolist()}}}}
+                                                  "array": points.ravel().tolist()}}}}
     uploaded = client.post("/api/models", json={"name": "points", "model": model}).get_json()
     response = client.post("/api/bakes", json={"genome": GENOME, "model": uploaded["id"], "format": "glb-animation",
                                                "frames": 200})

@@ -67,11 +67,23 @@ def test_bad_models_are_refused_and_nothing_is_stored(client):
         _with_position([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1], index=[0, 1, -1]),
         {"nothing": True},
         {"geometries": []},
+        # Nothing to see or deform: every vertex at one point (no cell of it is
+        # ever a live shape), collinear triangles, no triangle at all.
+        _with_position([1, 1, 1] * 4),
+        _with_position([0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0]),
+        _with_position([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1], index=[]),
     ]
     for model in cases:
         response = client.post("/api/models", json={"name": "bad", "model": model})
         assert response.status_code == 422, (model, response.get_json())
         assert response.mimetype == "application/problem+json"
+    assert "one point" in client.post("/api/models", json={"name": "p", "model": cases[-3]}).get_json()["detail"]
+    assert "no surface" in client.post("/api/models", json={"name": "l", "model": cases[-2]}).get_json()["detail"]
+    # A tiny model and a huge one still have a surface.
+    for scale in (1e-30, 1e30):
+        model = _with_position([scale * v for v in (0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)])
+        assert client.post("/api/models", json={"name": "s", "model": model}).status_code == 201
+        before += 1
     nan = client.post("/api/models", data='{"name":"n","model":' + json.dumps(CUBE).replace('"array": [0, 0, 0', '"array": [NaN, 0, 0') + "}",
                       content_type="application/json")
     assert nan.status_code == 422 and "finite" in nan.get_json()["detail"]
