@@ -47,6 +47,10 @@ class Samples:
     variables: dict[str, np.ndarray]
     shape: tuple[int, ...]
     normals: np.ndarray | None = None
+    # A model's sampled vertices' shares of the surface (float32, summing to 1),
+    # or None: every sample counts the same.  The showcase's "share of the
+    # surface" rules count by these.
+    weights: np.ndarray | None = None
 
     @functools.cached_property
     def count(self) -> int:  # cached: the showcase asks for it per comparison, np.prod costs microseconds
@@ -70,7 +74,9 @@ def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SA
     if len(vertices) == 0:
         return paper_grid()
     limit = max(1, max_samples // len(times))
-    index = by_area(getattr(model, "areas", None), len(vertices), limit)
+    areas = getattr(model, "areas", None)
+    index = by_area(areas, len(vertices), limit)
+    weights = area_weights(areas, len(vertices), index, limit)
     chosen = vertices[index]
     t = np.asarray(times, dtype=DTYPE).reshape(1, -1)
     variables = {name: chosen[:, k : k + 1] for k, name in enumerate(VARIABLES[:3])}
@@ -78,7 +84,7 @@ def model_samples(model: Any, times=MODEL_TIMES, max_samples: int = MAX_MODEL_SA
     unit = None
     if normals is not None:
         unit = np.asarray(normals, dtype=DTYPE).reshape(-1, 3)[index][:, None, :]
-    return Samples(variables, (len(index), len(times)), unit)
+    return Samples(variables, (len(index), len(times)), unit, weights)
 
 
 def by_area(areas: np.ndarray | None, count: int, limit: int) -> np.ndarray:
@@ -92,6 +98,24 @@ def by_area(areas: np.ndarray | None, count: int, limit: int) -> np.ndarray:
     cumulative = np.cumsum(np.asarray(areas, dtype=np.float64))
     marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
     return np.unique(np.minimum(np.searchsorted(cumulative, marks), count - 1))
+
+
+def area_weights(areas: np.ndarray | None, count: int, index: np.ndarray, limit: int) -> np.ndarray | None:
+    """The shares of the surface the vertices ``by_area`` chose stand for:
+    every vertex's own area when all are taken; else how many of the systematic
+    draws fell on it (a vertex larger than the spacing is drawn once but stands
+    for several); None without areas."""
+    if areas is None or len(areas) != count or not np.isfinite(areas).all() or float(np.sum(areas)) <= 0:
+        return None
+    areas = np.asarray(areas, dtype=np.float64)
+    if count <= limit:
+        weights = areas[index]
+    else:
+        cumulative = np.cumsum(areas)
+        marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
+        drawn = np.minimum(np.searchsorted(cumulative, marks), count - 1)
+        weights = np.bincount(drawn, minlength=count)[index].astype(np.float64)
+    return (weights / weights.sum()).astype(np.float32)
 
 
 def samples_for(strategy: Strategy, model: Any = None) -> Samples:

@@ -279,17 +279,30 @@ def _components(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
 def shape_moving(behaviours: Behaviours, rows: np.ndarray) -> np.ndarray:
     """(rows, times): at each time, the share of the vertices whose displacement
     strays by MOVES or more from that time's mean displacement (the rigid
-    translation of the whole model, which changes nothing of its shape)."""
+    translation of the whole model, which changes nothing of its shape).
+    Shares and mean are of the surface when the samples have area weights."""
     parts = _components(behaviours, rows)
-    strays = np.abs(parts - parts.mean(axis=2, keepdims=True)).max(axis=1) >= MOVES
-    return _share_of_vertices(strays)
+    weights = behaviours.samples.weights
+    if weights is None:
+        mean = parts.mean(axis=2, keepdims=True)
+    else:  # a small dense region moving does not pull the whole model's mean
+        mean = (weights @ parts)[:, :, None, :]  # over the vertices axis; cheaper than parts.mean
+    strays = np.abs(parts - mean).max(axis=1) >= MOVES
+    return _share_of_vertices(strays, weights)
 
 
-def _share_of_vertices(flags: np.ndarray) -> np.ndarray:
+def _share_of_vertices(flags: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """``flags.mean(axis=1)`` of booleans (rows, vertices, times), bit for bit:
     counted by a float32 product with ones (exact below 2**24) and divided in
     float64 as numpy's mean does.  The boolean mean along a strided axis was
-    about a tenth of a default step (profiled, issue 12)."""
+    about a tenth of a default step (profiled, issue 12).  With ``weights`` (the
+    samples' shares of the surface, samples.area_weights): the share of the
+    surface, as a person sees it.  Without them, a model of fewer vertices
+    than the samples counted each vertex once, and a band of small dense
+    vertices (2 % of them, under 1 % of the area) made two cells "apart"
+    that a person cannot tell apart."""
+    if weights is not None:
+        return (weights @ flags.astype(np.float32)).astype(np.float64)
     vertices = flags.shape[1]
     counts = np.ones(vertices, dtype=np.float32) @ flags.astype(np.float32)
     return counts.astype(np.float64) / vertices
@@ -320,7 +333,7 @@ def _alike_any(shown: np.ndarray, features: np.ndarray, behaviours: Behaviours) 
         np.abs(gaps, out=gaps)
         parts = _components(behaviours, gaps)
         differs = (parts[:, 0] if parts.shape[1] == 1 else parts.max(axis=1)) >= APART
-        apart = (_share_of_vertices(differs) >= SHARE_MARGIN).sum(axis=1)
+        apart = (_share_of_vertices(differs, behaviours.samples.weights) >= SHARE_MARGIN).sum(axis=1)
         return bool((apart < math.ceil(times / 2)).any())
     squares = np.einsum("ij,ij->i", shown, shown) - 2.0 * (shown @ features) + float(features @ features)
     close = squares < APART**2 * features.size * 1.01 + 1e-3

@@ -73,3 +73,47 @@ def test_share_of_vertices_is_the_boolean_mean_bit_for_bit():
         flags = rng.random(shape) < density
         assert np.array_equal(_share_of_vertices(flags), flags.mean(axis=1))
         assert _share_of_vertices(flags).dtype == np.float64
+
+
+def test_the_showcase_counts_the_surface_by_area_not_vertices():
+    # A strip whose first 20 columns of vertices (40 of 200) are packed into its
+    # first half percent: cells differing only there differ on a fifth of the
+    # vertices but on 0.5 % of the surface, which a person does not see (the
+    # rigged model's two look-alikes on the held-out split, issue 11).
+    import pytest
+
+    from shapebreeder import meshes
+    from shapebreeder.evolution.behaviour import Behaviours
+    from shapebreeder.evolution.forest import Forest
+    from shapebreeder.evolution.samples import LOOP_SAMPLES, LOOP_TIMES, area_weights, model_samples
+    from shapebreeder.evolution.showcase import _alike_any, live
+
+    xs = np.concatenate([np.linspace(-5, -4.95, 20), np.linspace(-4.9, 5, 80)])
+    vertices = np.array([(x, y, 0.0) for x in xs for y in (0.0, 1.0)])
+    faces = [(2 * k, 2 * k + 2, 2 * k + 1) for k in range(len(xs) - 1)]
+    faces += [(2 * k + 1, 2 * k + 2, 2 * k + 3) for k in range(len(xs) - 1)]
+    mesh = meshes.normalise(meshes.Mesh(vertices, None, np.array(faces)))
+    band = mesh.vertices[:, 0] < mesh.vertices[:, 0].min() + 0.06
+    assert band.sum() == 40 and mesh.areas[band].sum() / mesh.areas.sum() < 0.01
+    by_area = Behaviours(Forest(), model_samples(mesh, LOOP_TIMES, LOOP_SAMPLES), "uniform", 5.0)
+    by_index = Behaviours(Forest(), model_samples(meshes.Mesh(mesh.vertices, mesh.normals, mesh.faces),
+                                                  LOOP_TIMES, LOOP_SAMPLES), "uniform", 5.0)  # fmt: skip
+    assert by_index.samples.weights is None
+    weights = by_area.samples.weights
+    assert weights.sum() == pytest.approx(1.0) and np.allclose(weights, mesh.areas / mesh.areas.sum())
+    times = len(LOOP_TIMES)
+    base = np.repeat(np.linspace(-1.0, 1.0, len(xs) * 2), times).astype(np.float32)[None, :]
+    other = base.copy()
+    other[0, np.repeat(band, times)] += 0.5
+    assert _alike_any(base, other[0], by_area)  # 0.5 % of the surface apart
+    assert not _alike_any(base, other[0], by_index)  # a fifth of the vertices apart
+    only_band = np.zeros_like(base)
+    only_band[0, np.repeat(band, times)] = 0.5
+    assert not live(by_area, only_band)[0] and live(by_index, only_band)[0]
+    # Systematic draws on a model of more vertices than samples: each drawn vertex
+    # stands for as many draws as fell on it.
+    from shapebreeder.evolution.samples import by_area as draw
+
+    areas = np.array([8.0, 1.0, 1.0, 0.5, 0.5, 1.0])  # four draws, 3 units apart: three land on the first
+    index = draw(areas, 6, 4)
+    assert index.tolist() == [0, 3] and np.allclose(area_weights(areas, 6, index, 4), [0.75, 0.25])
