@@ -83,12 +83,20 @@ class _Parser:
         # level 1: + and -, level 2: * and /
         self.check_depth(depth)
         left = self.binary(depth, level + 1) if level < 2 else self.unary(depth)
+        chain = 0
         while True:
-            kind, text, _ = self.peek()
+            kind, text, position = self.peek()
             primitive = BINARY_OPERATORS.get(text) if kind == "op" else None
             if primitive is None or primitive.precedence != level:
                 return left
             self.take()
+            # Each operator of a chain nests the left side once more: past the
+            # limit the tree is refused anyway, so say why and where, as typed.
+            chain += 1
+            if depth + chain > MAX_DEPTH:
+                raise ParseError(
+                    f"expression is deeper than {MAX_DEPTH}: too many operators in one chain "
+                    "(a + b + c ...); group them in parentheses, as in (a + b) + (c + d)", position)  # fmt: skip
             right = self.binary(depth + 1, level + 1) if level < 2 else self.unary(depth + 1)
             left = [primitive.name, left, right]
 

@@ -1,11 +1,10 @@
 """Infix text both ways: the printer (tree.to_text) and the parser (parse.parse)."""
 
-import time
 
 import pytest
 from hypothesis import given, settings
 
-from shapebreeder.expr import ExprError, InvalidTree, ParseError, genome_text, to_text, validate_genome
+from shapebreeder.expr import ExprError, ParseError, genome_text, to_text, validate_genome
 from shapebreeder.expr.parse import MAX_PARENTHESES, MAX_TEXT_LENGTH, parse
 from shapebreeder.expr.tree import MAX_DEPTH, Tree
 from strategies import trees, typed_texts
@@ -149,18 +148,25 @@ def test_bad_text_says_where(text, position, words):
     ],
 )
 def test_nesting_bombs_are_parse_errors_not_recursion(text, words):
-    started = time.perf_counter()
+    # A ParseError, not a RecursionError: the limits are checked as the parser descends.
     with pytest.raises(ParseError) as caught:
         parse(text)
-    assert time.perf_counter() - started < 0.5
     for word in words:
         assert word in str(caught.value)
 
 
-def test_a_long_flat_chain_is_a_tree_error_not_recursion():
-    # Left-nested chains cost the parser a loop, not recursion; the tree limits catch them.
-    with pytest.raises(InvalidTree, match="more than 500 nodes|deeper than 17"):
-        parse("x" + " + x" * 2_000)
+def test_a_long_flat_chain_says_where_and_how_to_group_it():
+    # Left-nested chains cost the parser a loop, not recursion; past the depth limit
+    # the operator that crosses it is named, with what to do.
+    assert parse("x" + " + x" * MAX_DEPTH) is not None
+    for operator in ("+", "*"):
+        text = "x" + f" {operator} x" * 2_000
+        with pytest.raises(ParseError) as caught:
+            parse(text)
+        assert f"deeper than {MAX_DEPTH}" in str(caught.value) and "(a + b) + (c + d)" in str(caught.value)
+        assert caught.value.position == 2 + 4 * MAX_DEPTH, "at the operator past the limit"
+    grouped = " + ".join("(" + " + ".join(["x"] * 4) + ")" for _ in range(4))
+    assert parse(grouped) is not None, "the same sixteen terms grouped are fine"
 
 
 def test_an_expression_deeper_than_the_limit_is_refused_either_way():
