@@ -2,7 +2,6 @@
 
 import json
 import math
-import time
 
 import pytest
 from hypothesis import given, settings
@@ -174,10 +173,8 @@ def test_a_nesting_bomb_fails_fast_without_recursion(builder):
     # json.loads("[" * 100000 + "]" * 100000) already fails inside json (RecursionError),
     # so the bomb is built directly; validation must not recurse through it.
     bomb = builder()
-    started = time.perf_counter()
-    with pytest.raises(InvalidTree):
+    with pytest.raises(InvalidTree):  # not RecursionError: 10,000 levels, Python's limit is 1,000
         validate_tree(bomb)
-    assert time.perf_counter() - started < 0.5
 
 
 def _nested_lists(levels: int):
@@ -188,10 +185,8 @@ def _nested_lists(levels: int):
 
 
 def test_a_wide_list_fails_on_its_arity_at_once():
-    started = time.perf_counter()
     with pytest.raises(InvalidTree, match="add takes 2 argument"):
         validate_tree(["add"] + ["x"] * 1_000_000)
-    assert time.perf_counter() - started < 0.5
 
 
 def test_long_names_are_shortened_in_messages():

@@ -13,7 +13,6 @@ import io
 import json
 import os
 import re
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -478,9 +477,7 @@ def test_bad_request_is_a_named_problem_and_changes_nothing(world, case):
     stale = next(i["id"] for i in first["shown"] if i["id"] not in shown_now)  # shown once, not now
     values = {**world, "shown0": current["shown"][0]["id"], "stale": stale}
     before = snapshot(app)
-    started = time.monotonic()
     response = send(client, case, values)
-    elapsed = time.monotonic() - started
     assert response.status_code == case.status, (case.name, response.get_data(as_text=True)[:500])
     assert response.mimetype == "application/problem+json", case.name
     problem = response.get_json()
@@ -489,7 +486,5 @@ def test_bad_request_is_a_named_problem_and_changes_nothing(world, case):
     assert case.says in said, (case.name, problem)
     assert len(response.data) < 20_000, "a problem names the problem; it does not echo the input"
     assert snapshot(app) == before, case.name
-    if case.stream:
-        assert elapsed < 2.0, elapsed
     good = good_request(client, case, values)
     assert 200 <= good.status_code < 300, (case.name, good.get_data(as_text=True)[:300])

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import socket
-import time
 
 from servers import Server, request
 
@@ -42,7 +41,8 @@ def test_serve_listens_on_loopback_and_refuses_a_huge_body_at_once(tmp_path):
     try:
         assert _listening_addresses(server.port) == {"0100007F"}  # 127.0.0.1, nothing else
 
-        started = time.monotonic()
+        # Only 2 kB of the declared 100 MB are ever sent: a reply at all (within the
+        # socket's timeout) means it was answered from the header.
         with socket.create_connection(("127.0.0.1", server.port), timeout=10) as connection:
             head = (f"POST /api/models HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
                     f"Content-Length: {100 * 1024 * 1024}\r\n\r\n")
@@ -53,13 +53,11 @@ def test_serve_listens_on_loopback_and_refuses_a_huge_body_at_once(tmp_path):
                 if not chunk:
                     break
                 reply += chunk
-        elapsed = time.monotonic() - started
         status_line, _, rest = reply.partition(b"\r\n")
         assert b" 413 " in status_line, reply[:300]
         headers, _, body = rest.partition(b"\r\n\r\n")
         assert b"application/problem+json" in headers and b"Content-Security-Policy" in headers
         assert json.loads(body)["status"] == 413
-        assert elapsed < 5, elapsed  # answered from the header, not after 100 MB
 
         assert request(server.url + "/api/health") == (200, {"status": "ok"})
     finally:
