@@ -57,10 +57,6 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWPORT = {"width": 900, "height": 900}
-# Pixels per CSS pixel; --scale below 1 draws the same page on a fraction of the
-# pixels (fill shrinks with its square, the vertex work stays): what is left of a
-# frame's cost then is per vertex.
-DEVICE_SCALE = [1.0]
 RATIO_TARGET = 0.8
 # The first tree's function, one line or with locals (glsl.tree_function): its body has no braces.
 SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{)[^}]*\}")
@@ -145,8 +141,10 @@ def trivial_nine(route) -> None:
     route.fulfill(response=response, body=json.dumps(body))
 
 
-def app_page(browser, url: str, evolution_id: str, trivial: bool = False):
-    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=DEVICE_SCALE[0])
+def app_page(browser, url: str, evolution_id: str, scale: float, trivial: bool = False):
+    """``scale``: device pixels per CSS pixel; below 1 the same page is drawn on a
+    fraction of the pixels (fill shrinks with its square, the vertex work stays)."""
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=scale)
     if trivial:
         page.route(f"**/api/evolutions/{evolution_id}", trivial_nine)
     page.goto(f"{url}/#/evolution/{evolution_id}")
@@ -154,8 +152,8 @@ def app_page(browser, url: str, evolution_id: str, trivial: bool = False):
     return page
 
 
-def plain_page(browser, url: str, width: int, height: int):
-    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=DEVICE_SCALE[0])
+def plain_page(browser, url: str, width: int, height: int, scale: float):
+    page = browser.new_page(viewport=VIEWPORT, device_scale_factor=scale)
     html = (STATIC / "bench.html").read_text()
     page.route("**/bench.html*", lambda route: route.fulfill(body=html, content_type="text/html"))
     page.goto(f"{url}/bench.html?width={width}&height={height}")
@@ -195,7 +193,6 @@ def main() -> None:
                              "6 s is 6-12 frames, so one frame more or less is 10 %%")
     parser.add_argument("--rounds", type=int, default=None, help="rounds of (a), (b), (c), (e) (default 3, 1 with --quick)")
     args = parser.parse_args()
-    DEVICE_SCALE[0] = args.scale
     rounds, warmup, seconds, presses = (1, 1.0, 2.0, 2) if args.quick else (3, 2.0, 6.0, 10)
     rounds = args.rounds or rounds
     seconds = args.seconds or seconds
@@ -214,7 +211,7 @@ def main() -> None:
             ops = {"own": operations(url, evolution_id), "long": operations(url, long_id) if long_id else []}
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-                probe = app_page(browser, url, evolution_id)
+                probe = app_page(browser, url, evolution_id, args.scale)
                 size = probe.evaluate("(() => { const c = document.getElementById('view'); return [c.clientWidth, c.clientHeight]; })()")
                 renderer = probe.evaluate(
                     "(() => { const gl = document.getElementById('view').getContext('webgl2');"
@@ -223,20 +220,20 @@ def main() -> None:
                 )
                 probe.close()
                 for _ in range(rounds):
-                    page = plain_page(browser, url, size[0], size[1])
+                    page = plain_page(browser, url, size[0], size[1], args.scale)
                     figures["plain"].append(fps(page, "__bench", warmup, seconds))
                     page.close()
-                    page = app_page(browser, url, evolution_id, trivial=True)
+                    page = app_page(browser, url, evolution_id, args.scale, trivial=True)
                     figures["app"].append(fps(page, "__shapebreeder", warmup, seconds))
                     page.close()
-                    page = app_page(browser, url, evolution_id)
+                    page = app_page(browser, url, evolution_id, args.scale)
                     figures["app_own"].append(fps(page, "__shapebreeder", warmup, seconds))
                     page.close()
                     if long_id is not None:
-                        page = app_page(browser, url, long_id)
+                        page = app_page(browser, url, long_id, args.scale)
                         figures["long"].append(fps(page, "__shapebreeder", warmup, seconds))
                         page.close()
-                page = app_page(browser, url, evolution_id)
+                page = app_page(browser, url, evolution_id, args.scale)
                 timings = next_generation_timings(page, presses)
                 page.close()
                 browser.close()

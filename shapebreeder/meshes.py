@@ -172,11 +172,11 @@ def require_surface(mesh: Mesh) -> None:
     """Refuse a model there is nothing of to see or deform: every vertex at one
     point (each displacement then moves it whole, and the showcase finds no live
     shape to show), or no triangle with any area (nothing is drawn)."""
-    extent = float((mesh.vertices.max(axis=0) - mesh.vertices.min(axis=0)).max())
-    if not extent > 0:
-        raise InvalidModel("the model's vertices are all at one point: there is no shape to show or deform")
     # Measured once normalised, so neither a tiny nor a huge model under- or overflows.
-    vertices = (mesh.vertices - mesh.vertices.min(axis=0)) * (NORMALISED_EXTENT / extent)
+    centre, scale = normalisation(mesh)
+    vertices = (mesh.vertices - np.array(centre)) * scale
+    if not float(np.ptp(vertices, axis=0).max()) > 0:
+        raise InvalidModel("the model's vertices are all at one point: there is no shape to show or deform")
     if len(mesh.faces) == 0 or not vertex_areas(vertices, mesh.faces).sum() > 0:
         raise InvalidModel("the model has no surface: none of its triangles has any area, so nothing would be drawn")
 

@@ -91,13 +91,11 @@ def by_area(areas: np.ndarray | None, count: int, limit: int) -> np.ndarray:
     """At most ``limit`` of ``count`` vertex indices, deterministic and spread over
     the mesh: systematic sampling along the vertices' cumulative area (a vertex
     is drawn once however large its share), or evenly strided without areas."""
-    if areas is None or len(areas) != count or not np.isfinite(areas).all() or float(np.sum(areas)) <= 0:
+    if not _usable(areas, count):
         return np.unique(np.linspace(0, count - 1, min(limit, count)).astype(np.int64))
     if count <= limit:
         return np.flatnonzero(np.asarray(areas) > 0) if np.any(np.asarray(areas) > 0) else np.arange(count)
-    cumulative = np.cumsum(np.asarray(areas, dtype=np.float64))
-    marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
-    return np.unique(np.minimum(np.searchsorted(cumulative, marks), count - 1))
+    return np.unique(_draws(areas, count, limit))
 
 
 def area_weights(areas: np.ndarray | None, count: int, index: np.ndarray, limit: int) -> np.ndarray | None:
@@ -105,17 +103,24 @@ def area_weights(areas: np.ndarray | None, count: int, index: np.ndarray, limit:
     every vertex's own area when all are taken; else how many of the systematic
     draws fell on it (a vertex larger than the spacing is drawn once but stands
     for several); None without areas."""
-    if areas is None or len(areas) != count or not np.isfinite(areas).all() or float(np.sum(areas)) <= 0:
+    if not _usable(areas, count):
         return None
-    areas = np.asarray(areas, dtype=np.float64)
     if count <= limit:
-        weights = areas[index]
+        weights = np.asarray(areas, dtype=np.float64)[index]
     else:
-        cumulative = np.cumsum(areas)
-        marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
-        drawn = np.minimum(np.searchsorted(cumulative, marks), count - 1)
-        weights = np.bincount(drawn, minlength=count)[index].astype(np.float64)
+        weights = np.bincount(_draws(areas, count, limit), minlength=count)[index].astype(np.float64)
     return (weights / weights.sum()).astype(np.float32)
+
+
+def _usable(areas: np.ndarray | None, count: int) -> bool:
+    return not (areas is None or len(areas) != count or not np.isfinite(areas).all() or float(np.sum(areas)) <= 0)
+
+
+def _draws(areas: np.ndarray, count: int, limit: int) -> np.ndarray:
+    """The vertex each of ``limit`` systematic draws along the cumulative area falls on."""
+    cumulative = np.cumsum(np.asarray(areas, dtype=np.float64))
+    marks = (np.arange(limit) + 0.5) * (cumulative[-1] / limit)
+    return np.minimum(np.searchsorted(cumulative, marks), count - 1)
 
 
 def samples_for(strategy: Strategy, model: Any = None) -> Samples:
