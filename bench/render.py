@@ -22,6 +22,11 @@ the default model (the human):
 (e) with ``--generations N``: the grid with the nine of a second evolution (seed 1
     too) bred N generations by a seeded person picking at random, against (c) at
     generation 0: trees grow with the picks, and so does the vertex shader's work.
+(f) with ``--generations N``: (e) against (c) on the same pixels: each of the nine
+    computes its own tree for every vertex, but its displacement is multiplied by a
+    uniform the page leaves at 0, so every cell draws the rest pose. (e) / (c) is
+    what a person sees; (f) is the shaders' share of it, apart from the bred shapes'
+    pixels (a software rasteriser pays for every pixel a long streak covers).
 
 The machine may be shared: each figure is the median of a few rounds, and the
 rounds alternate (a), (b), (c) (and (e)) so that a change in load hits all three alike.
@@ -60,6 +65,8 @@ VIEWPORT = {"width": 900, "height": 900}
 RATIO_TARGET = 0.8
 # The first tree's function, one line or with locals (glsl.tree_function): its body has no braces.
 SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{)[^}]*\}")
+# The line that scales the displacement (glsl.displacement_function).
+SCALED = "vec3 d = sb_amplitude * "
 
 COUNT_FRAMES = """async ([hooks, seconds]) => {
   const read = () => window[hooks].frames;
@@ -141,15 +148,32 @@ def trivial_nine(route) -> None:
     route.fulfill(response=response, body=json.dumps(body))
 
 
-def app_page(browser, url: str, evolution_id: str, scale: float, trivial: bool = False):
+def app_page(browser, url: str, evolution_id: str, scale: float, trivial: bool = False, still: bool = False):
     """``scale``: device pixels per CSS pixel; below 1 the same page is drawn on a
-    fraction of the pixels (fill shrinks with its square, the vertex work stays)."""
+    fraction of the pixels (fill shrinks with its square, the vertex work stays).
+    ``still``: the nine's own trees, drawn in the rest pose (still_nine)."""
     page = browser.new_page(viewport=VIEWPORT, device_scale_factor=scale)
-    if trivial:
-        page.route(f"**/api/evolutions/{evolution_id}", trivial_nine)
+    if trivial or still:
+        page.route(f"**/api/evolutions/{evolution_id}", trivial_nine if trivial else still_nine)
     page.goto(f"{url}/#/evolution/{evolution_id}")
     page.wait_for_function("() => window.__shapebreeder.ready === true", timeout=120_000)
     return page
+
+
+def still_nine(route) -> None:
+    """Answer a GET of the evolution with each displacement multiplied by a uniform
+    that nothing sets (WebGL starts it at 0): the tree is still computed for every
+    vertex, since the compiler cannot know the factor, but every cell is the rest pose,
+    framed as the rest pose (no extents), so both generations draw the same pixels."""
+    if route.request.method != "GET":
+        return route.continue_()
+    response = route.fetch()
+    body = response.json()
+    for individual in body["shown"]:
+        assert individual["glsl"].count(SCALED) == 1, individual["glsl"]
+        individual["glsl"] = "uniform float sbZero;\n" + individual["glsl"].replace(SCALED, "vec3 d = sbZero * sb_amplitude * ")
+        individual["extent"] = None
+    route.fulfill(response=response, body=json.dumps(body))
 
 
 def plain_page(browser, url: str, width: int, height: int, scale: float):
@@ -200,7 +224,7 @@ def main() -> None:
         if not needed.is_file():
             sys.exit(f"{needed} is missing: run `cd web && npm run build`")
 
-    figures: dict[str, list[float]] = {"plain": [], "app": [], "app_own": [], "long": []}
+    figures: dict[str, list[float]] = {"plain": [], "app": [], "app_own": [], "long": [], "still_own": [], "still_long": []}
     with tempfile.TemporaryDirectory() as folder:
         server, url = start_server(Path(folder))
         try:
@@ -233,6 +257,10 @@ def main() -> None:
                         page = app_page(browser, url, long_id, args.scale)
                         figures["long"].append(fps(page, "__shapebreeder", warmup, seconds))
                         page.close()
+                        for key, which in (("still_own", evolution_id), ("still_long", long_id)):
+                            page = app_page(browser, url, which, args.scale, still=True)
+                            figures[key].append(fps(page, "__shapebreeder", warmup, seconds))
+                            page.close()
                 page = app_page(browser, url, evolution_id, args.scale)
                 timings = next_generation_timings(page, presses)
                 page.close()
@@ -256,6 +284,10 @@ def main() -> None:
         print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s   "
               f"({long / own:4.2f} of (c) at generation 0; target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'}); "
               f"GLSL operations per vertex, median {statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
+        still_own, still_long = statistics.median(figures["still_own"]), statistics.median(figures["still_long"])
+        print(f"(f) the same on the same pixels (each cell computes its tree, draws the rest pose): "
+              f"generation 0 {still_own:6.2f}, generation {args.generations} {still_long:6.2f} frames/s   "
+              f"({still_long / still_own:4.2f}; the rest of (e)'s loss is the bred shapes' pixels)")
     print(f"(d) Next generation to the new nine on screen, {len(timings)} presses, ms (median, min-max):")
     for phase in ("request", "compile", "frame", "total"):
         values = [t[phase] for t in timings]
