@@ -29,8 +29,10 @@ HARMLESS_CONSOLE = ("GPU stall due to ReadPixels",)
 # A pixel is "drawn" when it is this far (sum of |ΔR|+|ΔG|+|ΔB|) from the background.
 DRAWN_THRESHOLD = 24
 # The view frames where all nine reach over the whole loop ("Frame the nine"): when one
-# of them reaches twice the model's size, the others are drawn at half size.
-MIN_DRAWN_FRACTION = 0.008
+# of them reaches twice the model's size, the others are drawn at half size; and
+# without multisampling (this software rasteriser, renderQuality.ts) a thin limb
+# covers fewer pixels. A blank cell is under 0.001.
+MIN_DRAWN_FRACTION = 0.003
 # Two cells differ when at least this fraction of their pixels differ noticeably.
 MIN_DIFFERING_FRACTION = 0.002
 
@@ -186,6 +188,34 @@ def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_ser
     assert page.locator(".cell-error:visible").count() == 0
     assert watched.page_errors == []
     assert watched.console_errors == []
+
+
+def test_a_software_rasteriser_draws_without_multisampling(browser, live_server):
+    """Headless Chromium here draws WebGL on the CPU (SwiftShader), where 4x
+    multisampling costs most of each frame: the page asks who draws and makes its
+    context without it, at one device pixel per pixel even on a dense screen (a
+    GPU keeps both)."""
+    context = browser.new_context(viewport=VIEWPORT, device_scale_factor=2)
+    watched = watch(context)
+    page = watched.page
+    open_grid(watched, live_server)
+    assert page.evaluate("devicePixelRatio") == 2
+    renderer = page.evaluate(
+        "(() => { const gl = document.createElement('canvas').getContext('webgl2');"
+        " const info = gl.getExtension('WEBGL_debug_renderer_info');"
+        " return gl.getParameter(info.UNMASKED_RENDERER_WEBGL); })()"
+    )
+    assert "SwiftShader" in renderer  # shared/BROWSER.md's flags: this is what CI draws with
+    quality = page.evaluate("window.__shapebreeder.info()")["quality"]
+    assert quality["renderer"] == renderer
+    assert quality["antialias"] is False and quality["multisampled"] is False
+    assert quality["pixelRatio"] == 1
+    # Drawn all the same: nine lit cells, no errors.
+    frame = read_canvas(page)
+    background = np.array(page.evaluate("window.__shapebreeder.background"), dtype=np.uint8)
+    assert all(drawn_fraction(cell, background) > MIN_DRAWN_FRACTION for cell in frame["cells"])
+    assert watched.page_errors == []
+    context.close()
 
 
 def test_time_moves_the_cells_that_use_it(watched: Watched, live_server):

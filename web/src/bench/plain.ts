@@ -13,6 +13,7 @@ import {
   WebGLRenderer,
 } from 'three';
 import { geometryFromJson } from '../rendering/models';
+import { probeRenderer, qualityFor } from '../rendering/renderQuality';
 
 declare global {
   interface Window {
@@ -33,8 +34,10 @@ async function main(): Promise<void> {
   canvas.style.height = `${height}px`;
   document.body.style.margin = '0';
 
-  const renderer = new WebGLRenderer({ canvas, antialias: true });
-  renderer.setPixelRatio(Math.min(devicePixelRatio, 2));
+  // The app's choice (rendering/grid.ts), so (a) and (b) draw the same samples.
+  const quality = qualityFor(probeRenderer());
+  const renderer = new WebGLRenderer({ canvas, antialias: quality.antialias });
+  renderer.setPixelRatio(Math.min(devicePixelRatio, quality.maxPixelRatio));
   renderer.setSize(width, height, false);
   renderer.setScissorTest(true);
   renderer.setClearColor(new Color(0x3b3f45));

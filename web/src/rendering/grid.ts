@@ -19,6 +19,8 @@ import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
 import { MODEL_EXTENT } from './models';
 import { VisibilityCheck } from './visibility';
+import { probeRenderer, qualityFor } from './renderQuality';
+import type { RenderQuality } from './renderQuality';
 
 export const BACKGROUND = new Color(0x3b3f45);
 const GAP_COLOUR = new Color(0x1e2023);
@@ -52,12 +54,16 @@ export interface CellReport {
 export interface GridInfo {
   programs: number;
   geometries: number;
+  /** What the context was made with (renderQuality.ts) and what it got. */
+  quality: RenderQuality & { multisampled: boolean; pixelRatio: number };
 }
 
 export class Grid {
   readonly canvas: HTMLCanvasElement;
   readonly renderer: WebGLRenderer;
   readonly uniforms = createDisplacementUniforms();
+  /** Multisampling and canvas density, chosen by who draws WebGL (renderQuality.ts). */
+  readonly quality: RenderQuality;
   readonly rig: CameraRig;
   readonly overlays: CellReport;
   private readonly scene = new Scene();
@@ -77,8 +83,9 @@ export class Grid {
 
   constructor(canvas: HTMLCanvasElement, overlays: CellReport) {
     this.canvas = canvas;
-    this.renderer = new WebGLRenderer({ canvas, antialias: true });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.quality = qualityFor(probeRenderer());
+    this.renderer = new WebGLRenderer({ canvas, antialias: this.quality.antialias });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, this.quality.maxPixelRatio));
     this.renderer.debug.onShaderError = (gl, _program, vertexShader, fragmentShader) => {
       const log = [gl.getShaderInfoLog(vertexShader), gl.getShaderInfoLog(fragmentShader)].join('\n');
       if (this.compilingKey !== null) this.programErrors.set(this.compilingKey, shaderMessage(log));
@@ -219,6 +226,11 @@ export class Grid {
     return {
       programs: this.renderer.info.programs?.length ?? 0,
       geometries: this.renderer.info.memory.geometries,
+      quality: {
+        ...this.quality,
+        multisampled: this.renderer.getContext().getContextAttributes()?.antialias === true,
+        pixelRatio: this.renderer.getPixelRatio(),
+      },
     };
   }
 
