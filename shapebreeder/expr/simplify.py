@@ -121,19 +121,33 @@ def default_points(count: int = DEFAULT_POINTS, seed: int = 13) -> dict[str, np.
     return points
 
 
+def _check_variables(points: Mapping[str, np.ndarray]) -> tuple[dict[str, np.ndarray], int]:
+    """(x, y, z, t on ``points`` and then on the special points, float32; how many
+    of them are ``points``)."""
+    model = {name: np.asarray(points[name], dtype=np.float32).reshape(-1) for name in VARIABLES}
+    rng = np.random.default_rng(7)
+    special = {name: rng.choice(np.array(SPECIAL_VALUES, dtype=np.float32), SPECIAL_POINTS) for name in VARIABLES}
+    for k, value in enumerate(SPECIAL_VALUES):  # and every variable at each value at once
+        for name in VARIABLES:
+            special[name][k] = value
+    return {name: np.concatenate([model[name], special[name]]) for name in VARIABLES}, len(model["x"])
+
+
+@functools.lru_cache(maxsize=1)
+def _default_variables() -> tuple[dict[str, np.ndarray], int]:
+    """_check_variables of default_points(), made once (a third of a millisecond, and
+    the API simplifies each of the nine it shows with them); read-only, as shared."""
+    variables, count = _check_variables(default_points())
+    for value in variables.values():
+        value.flags.writeable = False
+    return variables, count
+
+
 class Checker:
     """Values of a node table's nodes on check points, and whether two nodes agree."""
 
     def __init__(self, store, points: Mapping[str, np.ndarray] | None = None):
-        points = default_points() if points is None else points
-        model = {name: np.asarray(points[name], dtype=np.float32).reshape(-1) for name in VARIABLES}
-        self.model_count = len(model["x"])
-        rng = np.random.default_rng(7)
-        special = {name: rng.choice(np.array(SPECIAL_VALUES, dtype=np.float32), SPECIAL_POINTS) for name in VARIABLES}
-        for k, value in enumerate(SPECIAL_VALUES):  # and every variable at each value at once
-            for name in VARIABLES:
-                special[name][k] = value
-        self.variables = {name: np.concatenate([model[name], special[name]]) for name in VARIABLES}
+        self.variables, self.model_count = _default_variables() if points is None else _check_variables(points)
         self.store = store
         self._values: dict[int, np.ndarray] = {}
         self.rejected: list[tuple[str, str, str]] = []  # (rule, old text, new text)
@@ -363,6 +377,11 @@ class Simplifier:
         if name == "div":
             if children[0] == children[1]:
                 return self._const(1.0)  # |u| < epsilon gives 1 too
+            c = self._value(children[1])
+            if c in (1.0, -1.0):  # u / 1 = u and u / -1 = -u, bit for bit where |u| <= 1e20
+                return children[0] if c == 1.0 else self._neg(children[0])
+            if not exact and (inverse := self._inverse(children[1], short=True)) is not None:
+                return self._product([self._const(inverse), children[0]], exact)  # "2 * x", not "x / 0.5"
             return self._node("div", *children)
         if name == "mul":
             return self._product(children, exact)
@@ -379,6 +398,19 @@ class Simplifier:
         if key[0] == "mul" and (c := self._value(key[1])) is not None:
             return self._node("mul", self._const(-c), key[2]) if c != -1.0 else key[2]
         return self._node("neg", ident)
+
+    def _inverse(self, ident: int, short: bool = False) -> float | None:
+        """1 / c if ``ident`` is a constant c the protection leaves alone (|c| >=
+        epsilon, so u / c is u times 1 / c up to float32 rounding); with
+        ``short``, only an inverse of at most three significant digits (0.5,
+        1.25, 4: written no longer than the quotient)."""
+        c = self._value(ident)
+        if c is None or not abs(c) >= PROTECTION_EPSILON:
+            return None
+        inverse = shortest(1.0 / c)
+        if not abs(inverse) <= MAX_CONSTANT or (short and float(f"{inverse:.3g}") != inverse):
+            return None
+        return inverse
 
     # Products: coefficient times factors.
 
@@ -428,6 +460,16 @@ class Simplifier:
             return self._node("mul", a, b)
         factors: list[int] = []
         coefficient = self._factors(a, factors) * self._factors(b, factors)
+        if coefficient not in (1.0, -1.0):
+            # A scale joins the divisor of a quotient by a constant: "2.06 * z",
+            # not "2.03 * (z / 0.985)" (outside floor and ceil: one rounding more).
+            for k, factor in enumerate(factors):
+                key = self._key(factor)
+                if key[0] == "div" and (inverse := self._inverse(key[2])) is not None:
+                    inner: list[int] = []
+                    coefficient *= inverse * self._factors(key[1], inner)
+                    factors[k : k + 1] = inner
+                    break
         if not math.isfinite(coefficient) or abs(coefficient) > MAX_CONSTANT:
             return self._node("mul", a, b)
         return self._build_product(shortest(coefficient), factors)

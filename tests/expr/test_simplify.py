@@ -38,6 +38,15 @@ from strategies import trees
         ("-0.3 * sin(x) + y", "y - 0.3 * sin(x)"),
         ("sqrt(-x) + log(-0.5 * y)", "sqrt(x) + log(0.5 * y)"),
         ("x / x", "1"),  # a small x gives 1 too: protected division
+        ("0.821 * x / 1", "0.821 * x"),  # seen at generation 0
+        ("(z - 0.89) / -1", "0.89 - z"),
+        ("ceil(y / 1)", "ceil(y)"),  # bit for bit, so under ceil too
+        ("x / 0.5", "2 * x"),
+        ("x / 3", "x / 3"),  # not 0.33333334 * x
+        ("2.03 * (z / 0.985)", "2.0609136 * z"),  # the engine rounds what it makes to 3 digits
+        ("0.563 * (x / -0.777) + y", "y - 0.7245817 * x"),
+        ("0.5 * floor(x / 0.3)", "0.5 * floor(x / 0.3)"),  # under floor only bit-exact rules
+        ("2 * (x / 1e-07)", "2 * (x / 1e-07)"),  # a divisor under the protection threshold
         ("sin(2 * 0.25)", "0.47942555"),  # folded in float32, the digits that float32 needs
     ],
 )
