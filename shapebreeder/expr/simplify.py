@@ -332,7 +332,8 @@ class Simplifier:
         inner = self._negative(key[2])
         if inner is None:
             return ident
-        return self._node("sub" if key[0] == "add" else "add", key[1], inner)
+        # Again, for u itself negative: "a + -(-0.001)" is "a + 0.001", not "a - -0.001".
+        return self._signs(self._node("sub" if key[0] == "add" else "add", key[1], inner))
 
     def _integer_valued(self, ident: int) -> bool:
         key = self._key(ident)

@@ -47,6 +47,7 @@ from strategies import trees
         ("0.563 * (x / -0.777) + y", "y - 0.7245817 * x"),
         ("0.5 * floor(x / 0.3)", "0.5 * floor(x / 0.3)"),  # under floor only bit-exact rules
         ("2 * (x / 1e-07)", "2 * (x / 1e-07)"),  # a divisor under the protection threshold
+        ("sin(x + 0.7481329831708443 + -(-0.001))", "sin(x + 0.7481329831708443 + 0.001)"),  # found by hypothesis
         ("sin(2 * 0.25)", "0.47942555"),  # folded in float32, the digits that float32 needs
     ],
 )
