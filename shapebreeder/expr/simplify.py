@@ -406,7 +406,8 @@ class Simplifier:
         ``short``, only an inverse of at most three significant digits (0.5,
         1.25, 4: written no longer than the quotient)."""
         c = self._value(ident)
-        if c is None or not abs(c) >= PROTECTION_EPSILON:
+        # In float32, as the shader and the evaluator compare.
+        if c is None or not np.float32(abs(c)) >= np.float32(PROTECTION_EPSILON):
             return None
         inverse = shortest(1.0 / c)
         if not abs(inverse) <= MAX_CONSTANT or (short and float(f"{inverse:.3g}") != inverse):
