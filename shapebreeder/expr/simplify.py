@@ -403,15 +403,17 @@ class Simplifier:
     def _inverse(self, ident: int, short: bool = False) -> float | None:
         """1 / c if ``ident`` is a constant c the protection leaves alone (|c| >=
         epsilon, so u / c is u times 1 / c up to float32 rounding); with
-        ``short``, only an inverse of at most three significant digits (0.5,
-        1.25, 4: written no longer than the quotient)."""
+        ``short``, only an inverse of at most three significant digits between
+        0.001 and 1000 (0.5, 1.25, 4: written no longer than the quotient)."""
         c = self._value(ident)
         # In float32, as the shader and the evaluator compare.
         if c is None or not np.float32(abs(c)) >= np.float32(PROTECTION_EPSILON):
             return None
         inverse = shortest(1.0 / c)
-        if not abs(inverse) <= MAX_CONSTANT or (short and float(f"{inverse:.3g}") != inverse):
+        if not abs(inverse) <= MAX_CONSTANT:
             return None
+        if short and (float(f"{inverse:.3g}") != inverse or not 1e-3 <= abs(inverse) <= 1e3):
+            return None  # "x / 1e-06", not "1000000 * x" (which no scale may join past the constants' range)
         return inverse
 
     # Products: coefficient times factors.

@@ -43,6 +43,7 @@ from strategies import trees
         ("ceil(y / 1)", "ceil(y)"),  # bit for bit, so under ceil too
         ("x / 0.5", "2 * x"),
         ("x / 3", "x / 3"),  # not 0.33333334 * x
+        ("1e6 * (x / 1e-6)", "1000000 * (x / 1e-06)"),  # not 1000000 * (1000000 * x): 1e12 is past the range
         ("2.03 * (z / 0.985)", "2.0609136 * z"),  # the engine rounds what it makes to 3 digits
         ("0.563 * (x / -0.777) + y", "y - 0.7245817 * x"),
         ("0.5 * floor(x / 0.3)", "0.5 * floor(x / 0.3)"),  # under floor only bit-exact rules
