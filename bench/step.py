@@ -61,6 +61,7 @@ GUIDED_RATIO_TARGET = STEP_RATIO_TARGET / RELATIVE_COST["guided"]
 # prototype, as the paper step.
 DEFAULT_RATIO_TARGET = 100.0
 EVALUATION_RATIO_TARGET = 150.0
+SIMPLIFICATION_TARGET = 0.10  # of a guided step (issue 13)
 BIG_STEP_TARGET = 0.6  # seconds, population 10,000
 GRID = [-10.0 + 20.0 * k / 9 for k in range(10)]
 POINTS = [(x, y, z, t) for x in GRID for y in GRID for z in GRID for t in GRID]
@@ -283,8 +284,21 @@ def main() -> int:
     guided_ratio = proto["step"] / guided_step
     print(f"{'guided step (human model)':28}{proto['step'] * 1e3:10.1f}ms{guided_step * 1e3:10.2f}ms"
           f"{guided_ratio:9.0f}x")  # fmt: skip
-    share = simplification_share(guided, mesh, repeats)
-    print(f"{'  of it, simplification':28}{'':>12}{share * guided_step * 1e3:10.2f}ms{share:9.0%}  (target <= 10 %)")
+    # The share moves with the state (which trees the ten steps grew): a few seeds,
+    # at the guided step's population and at the default's.
+    seeds = (7,) if args.quick else (7, 8, 9)
+    simplification: dict[int, float] = {}
+    for population in (100, 300):
+        states = [guided] if population == 100 else []
+        states += [evolved_state(population, growth, seed=seed, fitness="guided", model=mesh)
+                   for seed in seeds if population != 100 or seed != 7]  # fmt: skip
+        shares = [simplification_share(state, mesh, repeats) for state in states]
+        mean = sum(shares) / len(shares)
+        simplification[population] = mean
+        label = "  of it, simplification" if population == 100 else "  at population 300"
+        spent = f"{mean * guided_step * 1e3:10.2f}ms" if population == 100 else f"{'':>12}"
+        print(f"{label:28}{'':>12}{spent}{mean:9.0%}  (target <= {SIMPLIFICATION_TARGET:.0%}; {len(states)} state(s), "
+              f"{min(shares):.0%}-{max(shares):.0%})")
 
     # The default as the API runs it: Params' defaults (guided, population 300).
     default = evolved_state(300, growth, fitness="guided", model=mesh)
@@ -313,6 +327,9 @@ def main() -> int:
         failed.append(f"default step {default_ratio:.0f}x < {DEFAULT_RATIO_TARGET:.0f}x")
     if eval_ratio < EVALUATION_RATIO_TARGET:
         failed.append(f"evaluation {eval_ratio:.0f}x < {EVALUATION_RATIO_TARGET:.0f}x")
+    for population, share in simplification.items():
+        if share > SIMPLIFICATION_TARGET:
+            failed.append(f"simplification {share:.0%} of a step at population {population} > {SIMPLIFICATION_TARGET:.0%}")
     if big_times["step"] > BIG_STEP_TARGET:
         failed.append(f"10,000 step {big_times['step']:.2f} s > {BIG_STEP_TARGET} s")
     print("targets met" if not failed else "targets missed: " + "; ".join(failed))
