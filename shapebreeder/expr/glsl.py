@@ -129,26 +129,36 @@ def scalar_functions(genome: Genome) -> str:
     return "\n".join(lines)
 
 
-def displacement_function(genome: Genome) -> str:
-    """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
-    lines = [scalar_functions(genome)]
+def displacement_value(genome: Genome, vector: str = "vec3", splat: str = "vec3({})") -> str:
+    """The mode's displacement at p (normal n, time t) from the sb_fN, in a shader
+    language whose 3-vector type is ``vector`` and that spreads a scalar over one as
+    ``splat`` formats it (HLSL: ``float3``, ``{}.xxx``)."""
+    calls = [f"sb_f{k}(p.x, p.y, p.z, t)" for k in range(len(genome.trees))]
     if genome.mode == "axes":
-        raw = "vec3(sb_f0(p.x, p.y, p.z, t), sb_f1(p.x, p.y, p.z, t), sb_f2(p.x, p.y, p.z, t))"
-    elif genome.mode == "normal":
-        raw = "sb_f0(p.x, p.y, p.z, t) * n"
-    else:
-        raw = "vec3(sb_f0(p.x, p.y, p.z, t))"
-    lines.append(
+        return f"{vector}({', '.join(calls)})"
+    if genome.mode == "normal":
+        return f"{calls[0]} * n"
+    return splat.format(calls[0])
+
+
+def displacement_body(genome: Genome, vector: str = "vec3", splat: str = "vec3({})") -> str:
+    """``sb_finite`` and ``sb_displacement`` (amplitude, non-finite -> 0, per-component
+    clamp), the contract every target shares; GLSL, or HLSL with its vector words."""
+    return (
         "float sb_finite(float v) { return (isnan(v) || isinf(v)) ? 0.0 : v; }\n"
         # Parameter names must not repeat a uniform's: Godot 4 rejects a function
         # parameter that shadows a uniform ("Redefinition of 'amplitude'").
-        "vec3 sb_displacement(vec3 p, vec3 n, float t, float sb_amplitude, float sb_limit) {\n"
-        f"  vec3 d = sb_amplitude * {raw};\n"
-        "  d = vec3(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));\n"
+        f"{vector} sb_displacement({vector} p, {vector} n, float t, float sb_amplitude, float sb_limit) {{\n"
+        f"  {vector} d = sb_amplitude * {displacement_value(genome, vector, splat)};\n"
+        f"  d = {vector}(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));\n"
         "  return clamp(d, -sb_limit, sb_limit);\n"
         "}"
     )
-    return "\n".join(lines) + "\n"
+
+
+def displacement_function(genome: Genome) -> str:
+    """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
+    return scalar_functions(genome) + "\n" + displacement_body(genome) + "\n"
 
 
 def three_snippet(genome: Genome) -> str:

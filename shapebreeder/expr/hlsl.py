@@ -63,21 +63,10 @@ def _num(value: float) -> str:
 
 def _displacement(genome: Genome) -> str:
     """HLSL ``sb_displacement``: the same contract as glsl.py's (amplitude, per-component
-    clamp, non-finite -> 0)."""
-    if genome.mode == "axes":
-        raw = "float3(sb_f0(p.x, p.y, p.z, t), sb_f1(p.x, p.y, p.z, t), sb_f2(p.x, p.y, p.z, t))"
-    elif genome.mode == "normal":
-        raw = "sb_f0(p.x, p.y, p.z, t) * n"
-    else:
-        raw = "sb_f0(p.x, p.y, p.z, t).xxx"
+    clamp, non-finite -> 0), from the same text with HLSL's vector words."""
     return (
         f"{to_hlsl(glsl.scalar_functions(genome))}\n"
-        "float sb_finite(float v) { return (isnan(v) || isinf(v)) ? 0.0 : v; }\n"
-        "float3 sb_displacement(float3 p, float3 n, float t, float sb_amplitude, float sb_limit) {\n"
-        f"  float3 d = sb_amplitude * {raw};\n"
-        "  d = float3(sb_finite(d.x), sb_finite(d.y), sb_finite(d.z));\n"
-        "  return clamp(d, -sb_limit, sb_limit);\n"
-        "}\n"
+        f"{glsl.displacement_body(genome, 'float3', '{}.xxx')}\n"
         "// The front end's loop: t runs -10..10 at one unit per second, starting at 0.\n"
         "float sb_loop_time(float seconds) { return -10.0 + 20.0 * frac((seconds + 10.0) / 20.0); }\n"
     )
