@@ -76,7 +76,7 @@ class Posterior:
         for age, r in enumerate(reversed(rounds)):
             shown = [position[m] for m in r.others]
             for pick in r.picks:
-                self.choices.append((DISCOUNT**age, position[pick], np.array([position[pick], *shown])))
+                self.choices.append((DISCOUNT**age, np.array([position[pick], *shown])))  # (weight, cells, the pick first)
         recent = [position[p] for r in rounds[-RECENT_PICKS:] for p in r.picks]
         self.recent = np.array(list(dict.fromkeys(recent)))
         # Choices with as many cells are scored together (one set of numpy calls
@@ -84,7 +84,7 @@ class Posterior:
         # order, so the scores are the same, bit for bit.
         sizes: dict[int, list[np.ndarray]] = {}
         self._order = []
-        for weight, _, cells in self.choices:
+        for weight, cells in self.choices:
             group = sizes.setdefault(len(cells), [])
             self._order.append((weight, list(sizes).index(len(cells)), len(group)))
             group.append(cells)

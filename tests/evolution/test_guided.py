@@ -209,7 +209,7 @@ def test_posterior_scores_choices_of_one_size_together_bit_for_bit():
     features = behaviours.batch(add(forest, *(f"{0.05 * k} * cos(x * y + {k})" for k in range(40))))[0]
     gaps = posterior._distances(features)
     want = gaps[:, posterior.recent].min(axis=1) / posterior.width
-    for weight, _, shown in posterior.choices:
+    for weight, shown in posterior.choices:
         u = -gaps[:, shown] / posterior.tau
         top = u.max(axis=1, keepdims=True)
         log_choice = u[:, 0] - (top[:, 0] + np.log(np.exp(u - top).sum(axis=1)))
