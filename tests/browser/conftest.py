@@ -54,10 +54,15 @@ def live_server(tmp_path_factory):
     database = folder / "live.sqlite3"
     # A file, not a pipe: a pipe nobody reads fills up and stalls the server.
     log = open(folder / "server.log", "wb")
+    # The suite is one client doing many people's clicks, faster as the grid draws
+    # faster: at the default 120 writes a minute it was refused (429) in places. The
+    # limiter stays on, at a rate no test reaches (tests/system test the limit itself).
+    environment = {**os.environ, "SHAPEBREEDER_RATE_LIMIT": "6000/minute"}
     process = subprocess.Popen(
         [sys.executable, "-m", "shapebreeder", "serve", "--dev", "--port", str(port), "--database", f"sqlite:///{database}"],
         stdout=log,
         stderr=subprocess.STDOUT,
+        env=environment,
     )
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 60

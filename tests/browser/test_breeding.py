@@ -19,6 +19,7 @@ import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from test_grid import (
     MIN_DIFFERING_FRACTION,
+    MIN_DRAWN_FRACTION,
     READY_TIMEOUT_MS,
     Watched,
     differing_fraction,
@@ -410,7 +411,7 @@ def test_a_shader_that_fails_to_compile_is_reported_in_its_cell(watched: Watched
     assert "did not compile" in errors.nth(5).text_content() and "undefined_name" in errors.nth(5).text_content()
     frame = read_canvas(page)
     fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
-    assert fractions[5] < 0.001 and all(f > 0.01 for i, f in enumerate(fractions) if i != 5), fractions
+    assert fractions[5] < 0.001 and all(f > MIN_DRAWN_FRACTION for i, f in enumerate(fractions) if i != 5), fractions
     # The next generation has no broken shader: the message goes with it.
     page.unroute("**/api/evolutions/*/steps")
     page.keyboard.press("Enter")
@@ -496,7 +497,10 @@ def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
     size = page.evaluate(CANVAS_SIZE)
     pose = page.evaluate("window.__shapebreeder.view()")
     for key in ("ArrowLeft", "w", "+"):
-        page.keyboard.press(key)
+        # Three presses, as a person holds a key: one step turns a small shape by a few
+        # pixels, and without multisampling (renderQuality.ts) fewer of them change.
+        for _ in range(3):
+            page.keyboard.press(key)
         moved = read_canvas(page)
         assert all(differing_fraction(a, b) > MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], moved["cells"])), key
         reset_view(page)
@@ -532,7 +536,7 @@ def test_a_double_click_shows_one_cell_alone_and_escape_returns(watched: Watched
     assert page.get_by_role("button", name="Show all nine").is_visible()
     assert page.locator(".cell:visible").count() == 1
     frame = read_canvas(page)
-    assert drawn_fraction(frame["cells"][4], frame["background"]) > 0.008
+    assert drawn_fraction(frame["cells"][4], frame["background"]) > MIN_DRAWN_FRACTION
     page.keyboard.press("Escape")
     page.wait_for_function("() => window.__shapebreeder.state().solo === null")
     assert page.locator(".cell:visible").count() == 9
