@@ -7,7 +7,7 @@ with a small rule set of our own (a measured choice: docs/design-notes.md):
   fewest digits that give the same float32 (``0.96``, never ``0.9599999785``);
 - sums and products flattened, like terms collected (``a g + b g -> (a + b) g``,
   ``x + x -> 2 x``) and common factors pulled out (``P + c P g -> P (1 + c g)``);
-- signs normalised (``x - -c -> x + c``, ``-(-u) -> u``, ``cos(-u) -> cos(u)``,
+- signs normalised, through products too (``x - -c -> x + c``, ``-(-u) -> u``, ``cos(-u) -> cos(u)``,
   ``sin(-u) -> -sin(u)``, ``floor(-u) -> -ceil(u)``, ``sqrt(-u) -> sqrt(u)``);
 - ``ceil``/``floor`` of an integer-valued expression dropped (``ceil(ceil(u))``).
 
@@ -304,9 +304,9 @@ class Simplifier:
         return self.store.node((name, *children))
 
     def _negative(self, ident: int) -> int | None:
-        """u if ``ident`` is -u, c < 0 (then |c|), (c < 0) * g (then |c| * g, also
-        along a product chain), or p - q with p one of these (then |p| + q:
-        -p - q = -(p + q) bit for bit)."""
+        """u if ``ident`` is -u, c < 0 (then |c|), (c < 0) * g (then |c| * g) or
+        (-u) * g (then u * g; both also along a product chain), or p - q with p
+        one of these (then |p| + q: -p - q = -(p + q) bit for bit)."""
         key = self._key(ident)
         if key[0] == "neg":
             return key[1]
@@ -314,6 +314,8 @@ class Simplifier:
             return self._const(-key[1])
         if key[0] == "mul" and (c := self._value(key[1])) is not None and c < 0:
             return self._node("mul", self._const(-c), key[2]) if c != -1.0 else key[2]
+        if key[0] == "mul" and self._key(key[1])[0] == "neg":
+            return self._node("mul", self._key(key[1])[1], key[2])  # (-u) v = -(u v), as products of -1 are built
         if key[0] == "mul" and self._key(key[1])[0] == "mul" and (inner := self._negative(key[1])) is not None:
             return self._node("mul", inner, key[2])  # a product chain led by c < 0: "0.19 * t * z"
         if key[0] == "sub" and self._key(key[1])[0] != "sub" and (inner := self._negative(key[1])) is not None:
@@ -398,6 +400,8 @@ class Simplifier:
             return self._node("sub", key[2], key[1])
         if key[0] == "mul" and (c := self._value(key[1])) is not None:
             return self._node("mul", self._const(-c), key[2]) if c != -1.0 else key[2]
+        if key[0] == "mul" and self._key(key[1])[0] == "neg":
+            return self._node("mul", self._key(key[1])[1], key[2])
         return self._node("neg", ident)
 
     def _inverse(self, ident: int, short: bool = False) -> float | None:

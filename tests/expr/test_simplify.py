@@ -49,6 +49,10 @@ from strategies import trees
         ("0.5 * floor(x / 0.3)", "0.5 * floor(x / 0.3)"),  # under floor only bit-exact rules
         ("2 * (x / 1e-07)", "2 * (x / 1e-07)"),  # a divisor under the protection threshold
         ("sin(x + 0.7481329831708443 + -(-0.001))", "sin(x + 0.7481329831708443 + 0.001)"),  # found by hypothesis
+        ("cos(-sin(x) * y)", "cos(sin(x) * y)"),  # (-u) v = -(u v), bit for bit
+        ("sin(-sin(x) * y) + z", "z - sin(sin(x) * y)"),
+        ("-(-sin(x) * y)", "sin(x) * y"),
+        ("sqrt(-x * y * z)", "sqrt(x * y * z)"),
         ("sin(2 * 0.25)", "0.47942555"),  # folded in float32, the digits that float32 needs
     ],
 )
