@@ -136,16 +136,39 @@ def operations(url: str, evolution_id: str) -> list[int]:
     return [glsl.operations(i["glsl"]) for i in api(url, "GET", f"/api/evolutions/{evolution_id}")["shown"]]
 
 
-def trivial_nine(route) -> None:
-    """Answer a GET of the evolution with each displacement made (a)'s trivial one."""
+def answer_changed(route, change) -> None:
+    """Answer a GET of the evolution with ``change(i, individual)`` done to each of the nine."""
     if route.request.method != "GET":
         return route.continue_()
     response = route.fetch()
     body = response.json()
     for i, individual in enumerate(body["shown"]):
+        change(i, individual)
+    route.fulfill(response=response, body=json.dumps(body))
+
+
+def trivial_nine(route) -> None:
+    """Each displacement made (a)'s trivial one."""
+
+    def change(i: int, individual: dict) -> None:
         individual["glsl"], count = SB_F0.subn(rf"\g<1> return 0.3 * sin(y + t) + {i + 1}.0e-6; }}", individual["glsl"])
         assert count == 1, individual["glsl"]
-    route.fulfill(response=response, body=json.dumps(body))
+
+    answer_changed(route, change)
+
+
+def still_nine(route) -> None:
+    """Each displacement multiplied by a uniform that nothing sets (WebGL starts it
+    at 0): the tree is still computed for every vertex, since the compiler cannot
+    know the factor, but every cell is the rest pose, framed as the rest pose (no
+    extents), so both generations draw the same pixels."""
+
+    def change(_: int, individual: dict) -> None:
+        assert individual["glsl"].count(SCALED) == 1, individual["glsl"]
+        individual["glsl"] = "uniform float sbZero;\n" + individual["glsl"].replace(SCALED, "vec3 d = sbZero * sb_amplitude * ")
+        individual["extent"] = None
+
+    answer_changed(route, change)
 
 
 def app_page(browser, url: str, evolution_id: str, scale: float, trivial: bool = False, still: bool = False):
@@ -158,22 +181,6 @@ def app_page(browser, url: str, evolution_id: str, scale: float, trivial: bool =
     page.goto(f"{url}/#/evolution/{evolution_id}")
     page.wait_for_function("() => window.__shapebreeder.ready === true", timeout=120_000)
     return page
-
-
-def still_nine(route) -> None:
-    """Answer a GET of the evolution with each displacement multiplied by a uniform
-    that nothing sets (WebGL starts it at 0): the tree is still computed for every
-    vertex, since the compiler cannot know the factor, but every cell is the rest pose,
-    framed as the rest pose (no extents), so both generations draw the same pixels."""
-    if route.request.method != "GET":
-        return route.continue_()
-    response = route.fetch()
-    body = response.json()
-    for individual in body["shown"]:
-        assert individual["glsl"].count(SCALED) == 1, individual["glsl"]
-        individual["glsl"] = "uniform float sbZero;\n" + individual["glsl"].replace(SCALED, "vec3 d = sbZero * sb_amplitude * ")
-        individual["extent"] = None
-    route.fulfill(response=response, body=json.dumps(body))
 
 
 def plain_page(browser, url: str, width: int, height: int, scale: float):

@@ -284,14 +284,15 @@ def main() -> int:
     guided_ratio = proto["step"] / guided_step
     print(f"{'guided step (human model)':28}{proto['step'] * 1e3:10.1f}ms{guided_step * 1e3:10.2f}ms"
           f"{guided_ratio:9.0f}x")  # fmt: skip
-    # The share moves with the state (which trees the ten steps grew): a few seeds,
-    # at the guided step's population and at the default's.
-    seeds = (7,) if args.quick else (7, 8, 9)
+    # The default as the API runs it: Params' defaults (guided, population 300).
+    default = evolved_state(300, growth, fitness="guided", model=mesh)
+
+    # The share moves with the state (which trees the ten steps grew): the states
+    # above (seed 7) and two more seeds, at the guided step's population and the default's.
+    more_seeds = () if args.quick else (8, 9)
     simplification: dict[int, float] = {}
-    for population in (100, 300):
-        states = [guided] if population == 100 else []
-        states += [evolved_state(population, growth, seed=seed, fitness="guided", model=mesh)
-                   for seed in seeds if population != 100 or seed != 7]  # fmt: skip
+    for population, states in ((100, [guided]), (300, [default])):
+        states += [evolved_state(population, growth, seed=seed, fitness="guided", model=mesh) for seed in more_seeds]
         shares = [simplification_share(state, mesh, repeats) for state in states]
         mean = sum(shares) / len(shares)
         simplification[population] = mean
@@ -300,8 +301,6 @@ def main() -> int:
         print(f"{label:28}{'':>12}{spent}{mean:9.0%}  (target <= {SIMPLIFICATION_TARGET:.0%}; {len(states)} state(s), "
               f"{min(shares):.0%}-{max(shares):.0%})")
 
-    # The default as the API runs it: Params' defaults (guided, population 300).
-    default = evolved_state(300, growth, fitness="guided", model=mesh)
     default_step = best_of(repeats, lambda: step(default, [default.shown_ids[1]], model=mesh))
     default_ratio = proto["step"] / default_step
     print(f"{'default step (guided, 300)':28}{proto['step'] * 1e3:10.1f}ms{default_step * 1e3:10.2f}ms"
