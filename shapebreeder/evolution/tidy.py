@@ -62,7 +62,13 @@ class Tidy:
     def simplified(self, member: tuple[int, ...]) -> tuple[int, ...]:
         """``member`` tidied, simplified (checked), and the constants that made
         rounded to ``digits`` (not under floor or ceil: there a rounding is a jump)."""
-        return tuple(self._round(self.simplifier.root(self.root(root)), False) for root in member)
+        out = []
+        for root in member:
+            tidied = self.root(root)
+            simplified = self.simplifier.root(tidied)
+            # Tidy rounded what it made; only what simplification made is left to round.
+            out.append(tidied if simplified == tidied else self._round(simplified, False))
+        return tuple(out)
 
     def _round(self, ident: int, under: bool) -> int:
         done = self._rounded.get((ident, under))

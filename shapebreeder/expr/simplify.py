@@ -42,6 +42,8 @@ from .tree import MAX_CONSTANT, Genome, Tree
 log = logging.getLogger(__name__)
 # The evaluator's functions: the table's, or faster ones that numeric checked give the same values.
 FUNCTIONS = getattr(numeric, "FUNCTIONS", None) or getattr(numeric, "_FUNCTIONS")
+# Unsaturated products and quotients, where they are what FUNCTIONS computes (as behaviour.py).
+_UNSATURATED = {name: f for name, f in numeric.UNSATURATED.items() if FUNCTIONS.get(name) is numeric._FUNCTIONS[name]}
 
 CONSTANT = "#"  # the key of a constant node: (CONSTANT, value); the engine's Forest uses the same
 # Pointwise tolerance of a rewrite outside floor/ceil: RELATIVE x (|old| + |new|)
@@ -150,6 +152,12 @@ class Checker:
         self.variables, self.model_count = _default_variables() if points is None else _check_variables(points)
         self.store = store
         self._values: dict[int, np.ndarray] = {}
+        self._bounds: dict[int, float] = {}  # an upper bound of |value| per node (numeric.bound)
+        with np.errstate(invalid="ignore"):
+            self._variable_bounds = {
+                name: float(np.abs(value).max(initial=0.0)) if np.isfinite(value).all() else math.inf
+                for name, value in self.variables.items()
+            }
         self.rejected: list[tuple[str, str, str]] = []  # (rule, old text, new text)
 
     def values(self, ident: int) -> np.ndarray:
@@ -160,11 +168,19 @@ class Checker:
         key = self.store.nodes[ident]
         if key[0] == CONSTANT:
             value = np.full(len(self.variables["x"]), key[1], dtype=np.float32)
+            bound = abs(float(value[0]))
         elif len(key) == 1:
             value = self.variables[key[0]]
+            bound = self._variable_bounds[key[0]]
         else:
-            value = np.asarray(FUNCTIONS[key[0]](*(self.values(child) for child in key[1:])), dtype=np.float32)
+            name = key[0]
+            arguments = [self.values(child) for child in key[1:]]
+            bound = numeric.bound(name, [self._bounds[child] for child in key[1:]])
+            # A product (quotient) far within saturation skips it: the same values (numeric.SAFE_BOUND).
+            function = _UNSATURATED[name] if name in _UNSATURATED and bound <= numeric.SAFE_BOUND else FUNCTIONS[name]
+            value = np.asarray(function(*arguments), dtype=np.float32)
         self._values[ident] = value
+        self._bounds[ident] = bound
         return value
 
     def agrees(self, old: int, new: int, exact: bool) -> bool:
@@ -204,7 +220,9 @@ class Simplifier:
         self.checker = checker if checker is not None else Checker(store)
         self.fixed_below = fixed_below
         self._done: dict[tuple[int, bool], int] = {}
-        self._term_cache: dict[tuple[int, bool], tuple[list, float]] = {}
+        self._term_cache: dict[tuple[int, bool], tuple[tuple, float]] = {}
+        self._scaled: dict[int, bool] = {}
+        self._factor_cache: dict[int, tuple[float, tuple[int, ...]]] = {}
 
     # --- public -----------------------------------------------------------------
 
@@ -244,7 +262,8 @@ class Simplifier:
         else:
             name = key[0]
             inner = exact or name in ("floor", "ceil")
-            children = [self._simplify(child, inner) for child in key[1:]]
+            below = self.fixed_below
+            children = [child if child < below else self._simplify(child, inner) for child in key[1:]]
             if inner and not exact:
                 # The argument of floor or ceil: bit for bit, or left as it was.
                 if children[0] != key[1] and not self.checker.agrees(key[1], children[0], True):
@@ -353,8 +372,9 @@ class Simplifier:
     # --- rules --------------------------------------------------------------------
 
     def _rewrite(self, name: str, children: list[int], exact: bool) -> int:
-        values = [self._value(c) for c in children]
-        if all(v is not None for v in values):
+        nodes = self.store.nodes
+        if all(nodes[c][0] == CONSTANT for c in children):
+            values = [nodes[c][1] for c in children]
             with np.errstate(all="ignore"):
                 folded = float(PRIMITIVES[name].numpy(*(np.float32(v) for v in values)))
             if math.isfinite(folded) and abs(folded) <= MAX_CONSTANT:
@@ -425,15 +445,26 @@ class Simplifier:
     def _factors(self, ident: int, out: list[int]) -> float:
         """Append the factors of ``ident`` (through products and negations) to
         ``out``; return the product of its constants."""
-        key = self._key(ident)
-        if key[0] == CONSTANT:
-            return key[1]
-        if key[0] == "neg":
-            return -self._factors(key[1], out)
-        if key[0] == "mul":
-            return self._factors(key[1], out) * self._factors(key[2], out)
-        out.append(ident)
-        return 1.0
+        coefficient, factors = self._factored(ident)
+        out.extend(factors)
+        return coefficient
+
+    def _factored(self, ident: int) -> tuple[float, tuple[int, ...]]:
+        found = self._factor_cache.get(ident)
+        if found is None:
+            key = self.store.nodes[ident]
+            if key[0] == CONSTANT:
+                found = (key[1], ())
+            elif key[0] == "neg":
+                coefficient, factors = self._factored(key[1])
+                found = (-coefficient, factors)
+            elif key[0] == "mul":
+                (left, first), (right, second) = self._factored(key[1]), self._factored(key[2])
+                found = (left * right, first + second)
+            else:
+                found = (1.0, (ident,))
+            self._factor_cache[ident] = found
+        return found
 
     def _build_product(self, coefficient: float, factors: list[int]) -> int:
         if coefficient == 0.0 or not factors:
@@ -484,38 +515,36 @@ class Simplifier:
 
     # Sums: terms (coefficient, factors) and a constant.
 
-    def _terms(self, ident: int, sign: float, terms: list, constant: list[float], spread: bool) -> None:
-        """Append the signed terms [coefficient, factors] of the sum ``ident``
-        (through add, sub, neg; with ``spread``, through scaled sums too) and add
-        its constant to ``constant[0]``."""
+    def _terms(self, ident: int, spread: bool) -> tuple[tuple, float]:
+        """(the terms (coefficient, factors) of the sum ``ident``, through add,
+        sub, neg and, with ``spread``, through scaled sums too; its constant),
+        memoised: a pick's terms are read by each of its additive steps."""
         found = self._term_cache.get((ident, spread))
         if found is None:
             found = self._term_cache[(ident, spread)] = self._collect_terms(ident, spread)
-        own, offset = found
-        terms.extend([sign * coefficient, list(factors)] for coefficient, factors in own)
-        constant[0] += sign * offset
+        return found
 
-    def _collect_terms(self, ident: int, spread: bool) -> tuple[list, float]:
+    def _collect_terms(self, ident: int, spread: bool) -> tuple[tuple, float]:
         key = self._key(ident)
-        terms: list = []
-        constant = [0.0]
         if key[0] == CONSTANT:
-            constant[0] = key[1]
-        elif key[0] in ("add", "sub"):
-            self._terms(key[1], 1.0, terms, constant, spread)
-            self._terms(key[2], 1.0 if key[0] == "add" else -1.0, terms, constant, spread)
-        elif key[0] == "neg":
-            self._terms(key[1], -1.0, terms, constant, spread)
-        else:
-            factors: list[int] = []
-            coefficient = self._factors(ident, factors)
-            if len(factors) == 1 and self._key(factors[0])[0] in ("add", "sub") and (
-                    spread or self._offset(factors[0]) is not None):  # fmt: skip
-                # c (g + d) = c g + c d: the offset joins the sum's constant.
-                self._terms(factors[0], coefficient, terms, constant, spread)
-            else:
-                terms.append([coefficient, factors])
-        return [(c, tuple(f)) for c, f in terms], constant[0]
+            return (), key[1]
+        if key[0] in ("add", "sub"):
+            first, offset = self._terms(key[1], spread)
+            second, other = self._terms(key[2], spread)
+            if key[0] == "add":
+                return first + second, offset + other
+            return first + tuple((-c, f) for c, f in second), offset - other
+        if key[0] == "neg":
+            terms, offset = self._terms(key[1], spread)
+            return tuple((-c, f) for c, f in terms), -offset
+        factors: list[int] = []
+        coefficient = self._factors(ident, factors)
+        if len(factors) == 1 and self._key(factors[0])[0] in ("add", "sub") and (
+                spread or self._offset(factors[0]) is not None):  # fmt: skip
+            # c (g + d) = c g + c d: the offset joins the sum's constant.
+            terms, offset = self._terms(factors[0], spread)
+            return tuple((coefficient * c, f) for c, f in terms), coefficient * offset
+        return ((coefficient, tuple(factors)),), 0.0
 
     def _offset(self, ident: int) -> float | None:
         """d if ``ident`` is g + d or g - d (d a constant, g not one)."""
@@ -548,28 +577,33 @@ class Simplifier:
 
     def _scaled_sum(self, ident: int) -> bool:
         """Whether ``ident`` (through sums) has a term c * (a sum): something to spread."""
-        key = self._key(ident)
-        if key[0] in ("add", "sub"):
-            return self._scaled_sum(key[1]) or self._scaled_sum(key[2])
-        if key[0] == "neg":
-            return self._scaled_sum(key[1])
-        return key[0] == "mul" and any(self._key(c)[0] in ("add", "sub") for c in key[1:])
+        found = self._scaled.get(ident)
+        if found is None:
+            key = self._key(ident)
+            if key[0] in ("add", "sub"):
+                found = self._scaled_sum(key[1]) or self._scaled_sum(key[2])
+            elif key[0] == "neg":
+                found = self._scaled_sum(key[1])
+            else:
+                found = key[0] == "mul" and any(self._key(c)[0] in ("add", "sub") for c in key[1:])
+            self._scaled[ident] = found
+        return found
 
     def _collected(self, name: str, a: int, b: int, spread: bool) -> int:
-        terms: list = []
-        constant = [0.0]
-        self._terms(a, 1.0, terms, constant, spread)
-        self._terms(b, 1.0 if name == "add" else -1.0, terms, constant, spread)
+        first, offset = self._terms(a, spread)
+        second, other = self._terms(b, spread)
+        sign = 1.0 if name == "add" else -1.0
         merged: dict[tuple[int, ...], list] = {}
-        for coefficient, factors in terms:
-            like = tuple(sorted(factors))
-            if like in merged:
-                merged[like][0] += coefficient
-            else:
-                merged[like] = [coefficient, factors]
+        for terms, scale in ((first, 1.0), (second, sign)):
+            for coefficient, factors in terms:
+                like = tuple(sorted(factors))
+                if like in merged:
+                    merged[like][0] += scale * coefficient
+                else:
+                    merged[like] = [scale * coefficient, factors]
         terms = [t for t in merged.values() if t[0] != 0.0]
         terms = self._factor_out(terms)
-        return self._build_sum(terms, constant[0])
+        return self._build_sum(terms, offset + sign * other)
 
     def _factor_out(self, terms: list) -> list:
         """Pull the common factor worth most nodes out of the terms that share it,
