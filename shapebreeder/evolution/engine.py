@@ -49,7 +49,10 @@ EARLIER_PICKS = 4
 class _Run:
     """One call's working set: generator, toolbox, forest, behaviours."""
 
-    def __init__(self, params: Params, forest: Forest, random_state: int | tuple | None, model: Any, strategy: Strategy):
+    def __init__(
+        self, params: Params, forest: Forest, random_state: int | tuple | None, model: Any, strategy: Strategy,
+        unsimplified_from: int | None = None,
+    ):  # fmt: skip
         self.params = params
         self.strategy = strategy
         self.width = MODES[params.mode]
@@ -67,8 +70,11 @@ class _Run:
         view = view_samples_for(strategy, model)
         self.view = None if view is None else Behaviours(forest, view, params.mode, params.max_displacement)
         self._tidy: Tidy | None = None
-        self._tidy_below = len(forest)  # what earlier steps stored was tidied then
+        # What earlier steps stored was tidied and simplified then, but for the
+        # members not used yet (State.unsimplified_from): those are looked at again.
+        self._tidy_below = len(forest) if unsimplified_from is None else unsimplified_from
         self._scores: dict[Member, tuple[float, float]] = {}
+        self._simplified: dict[Member, Member] = {}  # this call's simplifications (and what they gave)
 
     def fresh_member(self) -> Member:
         return tuple(self.converter.root(self.toolbox.tree()) for _ in range(self.width))
@@ -158,11 +164,28 @@ class _Run:
             return members
         self.tidy([])  # makes self._tidy
         assert self._tidy is not None
-        out = []
+        done, out = self._simplified, []
         for member in members:
-            simplified = self._tidy.simplified(member)
-            out.append(simplified if self.fits(simplified) else member)
+            simplified = done.get(member)
+            if simplified is None:
+                simplified = self._tidy.simplified(member)
+                simplified = simplified if self.fits(simplified) else member
+                done[member] = done[simplified] = simplified
+                self._tidy.settle(simplified)
+            out.append(simplified)
         return out
+
+    @property
+    def lazy(self) -> bool:
+        """Whether members are simplified when first bred from or shown (State.unsimplified_from)."""
+        return self.strategy.digits is not None and self.strategy.simplify
+
+    def simplified_as(self, member: Member) -> Member:
+        """``member`` as this call simplified it (itself if it did not)."""
+        return self._simplified.get(member, member)
+
+    def is_simplified(self, member: Member) -> bool:
+        return member in self._simplified or all(root < self._tidy_below for root in member)
 
     def fitness(
         self, members: list[Member], picks: list[Member], posterior: Posterior | None = None
@@ -228,6 +251,8 @@ def start(params: Params, model: Any = None, strategy: Strategy | None = None) -
     showcase = run.showcase(members, [], range(len(members)), None)
     replaceable = [k for k in range(len(members)) if k not in set(showcase.chosen)]
     next_id = run.fill(showcase, members, ids, replaceable, len(members))
+    for k, member in zip(showcase.chosen, run.simplify([members[k] for k in showcase.chosen])):
+        members[k] = member  # a fresh one filled in, too
     return _state(run, 0, members, ids, showcase, next_id, [], [], None, [])
 
 
@@ -247,7 +272,7 @@ def step(
     picks = _checked_picks(state, picks)
     params = state.params
     strategy = strategy or strategy_for(params.fitness)
-    run = _Run(params, state.forest.copy(), state.random_state, model, strategy)
+    run = _Run(params, state.forest.copy(), state.random_state, model, strategy, state.unsimplified_from)
     index = {ident: k for k, ident in enumerate(state.ids)}
     forced_ids = list(dict.fromkeys(picks + state.pending_seeds))
     pick_members = [state.members[index[i]] for i in picks]
@@ -269,15 +294,18 @@ def step(
         # The rest survive unchanged, the best first (a steady-state GA when bred < count).
         kept = set(keep_ids)
         survivors = [k for k in np.argsort(fitness, kind="stable").tolist() if ids[k] not in kept][: count - bred]
-        parents = [members[k] for k in run.toolbox.select(fitness.tolist(), bred)]
+        # Simplified when first bred from (so what is bred is the short form), not
+        # when born: most offspring are never bred from nor shown.
+        parents = run.simplify([members[k] for k in run.toolbox.select(fitness.tolist(), bred)])
         offspring, reshaped = run.vary(parents, size)
         offspring = run.tidy(offspring, run.changed)
         if strategy.fit_constants:
             offspring = proposals.fit(run, offspring, reshaped, pick_members)
         if strategy.additive:
             offspring = proposals.extend(run, offspring, pick_members, posterior, size)
-        offspring = run.simplify(offspring)
-        members = keep + [members[k] for k in survivors] + offspring
+        if not run.lazy:
+            offspring = run.simplify(offspring)
+        members = keep + [run.simplified_as(members[k]) for k in survivors] + offspring
         ids = keep_ids + [ids[k] for k in survivors] + [str(n) for n in range(next_id, next_id + bred)]
         next_id += bred
     offered = []
@@ -304,6 +332,8 @@ def step(
     shown_set = set(showcase.chosen)
     replaceable = [k for k in ranked if k not in shown_set]
     next_id = run.fill(showcase, members, ids, replaceable, next_id)
+    for k, member in zip(showcase.chosen, run.simplify([members[k] for k in showcase.chosen])):
+        members[k] = member  # what is shown is simplified (the same shape: checked)
     shown_ids = {ids[k] for k in showcase.chosen}
     pending = [i for i in state.pending_seeds if i not in shown_ids]
     history = state.history + [{"generation": state.generation, "picks": picks, "generations": generations}]
@@ -393,7 +423,7 @@ def seed(state: State, genome: Genome) -> State:
     return State(
         params, state.generation, forest, state.ids + [ident], state.members + [member],
         shown, state.random_state, state.next_id + 1, pending, list(state.history),
-        state.step_size, list(state.rounds),
+        state.step_size, list(state.rounds), state.unsimplified_from,
     )  # fmt: skip
 
 
@@ -403,7 +433,13 @@ def _state(
     # Keep only the nodes the population (and the remembered rounds) reach: the
     # state's JSON stays small.
     remembered = [m for r in rounds for m in r.members()]
-    forest, mapping = run.forest.compact(root for member in members + remembered for root in member)
+    every = members + remembered
+    raw = [m for m in every if not run.is_simplified(m)] if run.lazy else []
+    # The simplified members' nodes first, then what only the others reach: their
+    # nodes are the ones to look at when they are first used (State.unsimplified_from).
+    simplified = [m for m in every if not raw or run.is_simplified(m)]
+    forest, mapping = run.forest.compact((r for m in simplified for r in m), (r for m in raw for r in m))
+    unsimplified_from = len(forest.closure(mapping[r] for m in simplified for r in m)) if run.lazy else None
     remap = lambda member: tuple(mapping[r] for r in member)  # noqa: E731
     members = [remap(member) for member in members]
     rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others))) for r in rounds]
@@ -414,7 +450,7 @@ def _state(
     next_seed = run.rng.getrandbits(63)
     return State(
         run.params, generation, forest, ids, members, shown_ids, next_seed, next_id, pending, history,
-        step_size, rounds,
+        step_size, rounds, unsimplified_from,
     )  # fmt: skip
 
 

@@ -125,12 +125,17 @@ class Forest:
                 stack.extend(key[1:])
         return seen
 
-    def compact(self, roots: Iterable[int]) -> tuple["Forest", dict[int, int]]:
-        """A new forest holding only what ``roots`` reach, and the old -> new id map."""
+    def compact(self, roots: Iterable[int], later: Iterable[int] = ()) -> tuple["Forest", dict[int, int]]:
+        """A new forest holding only what ``roots`` (and ``later``) reach, and the
+        old -> new id map.  What only ``later`` reaches comes after all the rest
+        (children still before parents: what ``roots`` reach reaches nothing of it),
+        from id ``len(self.closure(roots))`` on."""
         fresh = Forest()
         mapping: dict[int, int] = {}
         nodes, heights, sizes = self.nodes, self.heights, self.sizes
-        for new, ident in enumerate(sorted(self.closure(roots))):
+        first = self.closure(roots)
+        order = sorted(first) + sorted(self.closure(later) - first)
+        for new, ident in enumerate(order):
             key = nodes[ident]
             if len(key) > 1 and key[0] != CONSTANT:
                 key = (key[0], *[mapping[c] for c in key[1:]])

@@ -64,6 +64,11 @@ class State:
     # step size, and the last few rounds, newest last.  Older states have none.
     step_size: float | None = None
     rounds: list[Round] = field(default_factory=list)
+    # Strategies that simplify (strategies.py) simplify a member when it is first
+    # bred from or shown, not when it is born: nodes from this id on belong only
+    # to members not simplified yet (the node table lists the others' first).
+    # None: every member is as simplified as it will be (older states, the paper's GA).
+    unsimplified_from: int | None = None
 
     # --- reading ----------------------------------------------------------------
 
@@ -111,6 +116,7 @@ class State:
                     {"picks": [list(m) for m in r.picks], "others": [list(m) for m in r.others]} for r in self.rounds
                 ],
             },
+            **({} if self.unsimplified_from is None else {"unsimplified_from": self.unsimplified_from}),
         }
 
     @classmethod
@@ -169,9 +175,13 @@ class State:
         for entry in guidance.get("rounds", []):
             picks, others = (tuple(_member(roots, width, len(forest)) for roots in entry[k]) for k in ("picks", "others"))
             rounds.append(Round(picks, others))
+        unsimplified_from = raw.get("unsimplified_from")
+        if unsimplified_from is not None and (type(unsimplified_from) is not int
+                                              or not 0 <= unsimplified_from <= len(forest)):  # fmt: skip
+            raise InvalidState("unsimplified_from must be a node id (or the node count)")
         return cls(
             params, generation, forest, ids, members, shown, random_state, next_id, pending, history,
-            None if step_size is None else float(step_size), rounds,
+            None if step_size is None else float(step_size), rounds, unsimplified_from,
         )  # fmt: skip
 
 

@@ -70,6 +70,20 @@ class Tidy:
             out.append(tidied if simplified == tidied else self._round(simplified, False))
         return tuple(out)
 
+    def settle(self, member: tuple[int, ...]) -> None:
+        """Take ``member``'s nodes as tidy from now on: a simplified member is bred
+        from as it is (what simplification keeps, tidying would not undo)."""
+        nodes, done, below = self.forest.nodes, self._done, self.tidy_below
+        stack = [root for root in member if root >= below]
+        while stack:
+            node = stack.pop()
+            if done.get(node) == node:
+                continue  # and so is everything below it
+            done[node] = node
+            key = nodes[node]
+            if len(key) > 1 and key[0] != CONSTANT:
+                stack.extend(child for child in key[1:] if child >= below)
+
     def _round(self, ident: int, under: bool) -> int:
         done = self._rounded.get((ident, under))
         if done is not None:

@@ -149,6 +149,7 @@ def test_population_that_cannot_fill_nine_gets_fresh_individuals():
     raw = state.to_json()
     raw["nodes"] = ["x"]
     raw["population"]["roots"] = [[0]] * 20
+    raw.pop("unsimplified_from", None)  # of the node table replaced
     raw["shown"] = raw["population"]["ids"][:9]
     copies = State.from_json(raw)
     after = step(copies, [copies.shown_ids[0]])

@@ -29,6 +29,19 @@ def test_compact_keeps_what_is_reached():
     assert len(compact) == 2 and compact.tree(mapping[keep]) == ["cos", "y"]
 
 
+def test_compact_lists_what_only_the_later_roots_reach_last():
+    forest = Forest()
+    later = forest.add(["add", ["sin", "x"], "z"])  # before the first in id
+    first = forest.add(TREE)
+    compact, mapping = forest.compact([first], [later])
+    assert compact.tree(mapping[first]) == TREE and compact.tree(mapping[later]) == ["add", ["sin", "x"], "z"]
+    # sin x is shared, so among the first; only z and the sum come after them.
+    boundary = len(compact.closure([mapping[first]]))
+    assert boundary == 5 and sorted(mapping[n] for n in forest.closure([later]) - forest.closure([first])) == [5, 6]
+    assert all(child < ident for ident, key in enumerate(compact.nodes) if len(key) > 1 for child in key[1:]
+               if not isinstance(key[1], float))  # fmt: skip
+
+
 def test_json_round_trip():
     forest = Forest()
     root = forest.add(TREE)

@@ -389,6 +389,48 @@ def test_the_engine_simplifies_new_members_unless_told_not_to(model, simplify, t
     assert to_text(run.forest.tree(out[0])) == text
 
 
+def test_members_are_simplified_when_first_bred_from_or_shown(model):
+    # A population of x + x + k, none of it simplified yet (State.unsimplified_from 0).
+    from shapebreeder.expr.tree import to_text
+
+    state = start(guided_params(seed=3, population=20), model=model)
+    raw = state.to_json()
+    raw["nodes"] = ["x", ["add", 0, 0]]
+    for k in range(20):
+        raw["nodes"] += [0.1 * (k + 1), ["add", 1, len(raw["nodes"])]]
+    raw["population"]["roots"] = [[3 + 2 * k] for k in range(20)]
+    raw["guidance"] = {"step_size": None, "rounds": []}
+    raw["unsimplified_from"] = 0
+    unused = State.from_json(raw)
+    pick = unused.shown_ids[0]
+    after = step(unused, [pick], model=model)
+    texts = [to_text(i.genome.trees[0]) for i in after.shown]
+    assert texts[0] == f"2 * x + {to_text(unused.individual(pick).genome.trees[0]).split(' + ')[-1]}"
+    assert not any("x + x" in text for text in texts)
+    # Shown ones are listed first in the node table; the unused ones are as they were.
+    boundary = after.unsimplified_from
+    shown = {after.members[after.ids.index(i)] for i in after.shown_ids}
+    assert all(node < boundary for member in shown for node in after.forest.closure(member))
+    unchanged = [m for m in after.members if to_text(after.forest.tree(m[0])).startswith("x + x + ")]
+    assert unchanged and all(m[0] >= boundary for m in unchanged)
+
+
+def test_what_a_guided_run_shows_and_remembers_is_simplified_already(model):
+    from shapebreeder.evolution.engine import _Run
+
+    state = start(guided_params(seed=5, population=60), model=model)
+    for k in range(5):
+        state = step(state, [state.shown_ids[k % 4]], model=model)
+    boundary = state.unsimplified_from
+    shown = [state.members[state.ids.index(i)] for i in state.shown_ids]
+    remembered = [m for r in state.rounds for m in r.members()]
+    assert all(node < boundary for member in shown + remembered for node in state.forest.closure(member))
+    assert any(root >= boundary for member in state.members for root in member)  # and some not yet used
+    # Simplifying again (every node looked at) changes nothing.
+    run = _Run(state.params, state.forest.copy(), None, model, GUIDED, unsimplified_from=0)
+    assert run.simplify(shown) == shown
+
+
 def test_a_blend_of_a_step_is_half_the_step_and_lies_between(model):
     # Strategy.blend: (1 - r) A + r B, simplified; after an additive step it is that step, shorter.
     from shapebreeder.evolution.engine import _Run

@@ -46,6 +46,10 @@ def corrupt(raw, path, value):
         (("random", "internal"), [1, 2, 3]),
         (("generation",), "one"),
         (("history",), 5),
+        (("unsimplified_from",), -1),
+        (("unsimplified_from",), 10**6),
+        (("unsimplified_from",), "0"),
+        (("unsimplified_from",), True),
     ],
 )
 def test_a_corrupt_state_raises_invalid_state(state, path, value):
