@@ -158,8 +158,9 @@ class _Run:
 
     def simplify(self, members: list[Member]) -> list[Member]:
         """Members tidied and simplified (tidy.py, expr/simplify.py), so what is
-        bred, stored and shown is the short form; only new trees are looked at.
-        Simplification keeps the shape (checked), so this may follow measuring."""
+        bred and shown is the short form; only nodes not simplified yet are looked
+        at, each member once a call.  Simplification keeps the shape (checked), so
+        this may follow measuring."""
         if self.strategy.digits is None or not self.strategy.simplify:
             return members
         self.tidy([])  # makes self._tidy

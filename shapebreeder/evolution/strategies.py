@@ -50,10 +50,10 @@ class Strategy:
       (None: only the language's limit per tree); offspring over it keep their
       parent's place, additive steps over it are not offered, and additive
       steps also offer the pick with one of its terms dropped.
-    - ``simplify``: with ``digits``, new members are simplified exactly
-      (expr/simplify.py) at the end of each generation, so the short form is
-      what is bred; off only to measure what that costs the search (stepping
-      stones; what is shown is simplified either way).
+    - ``simplify``: with ``digits``, members are simplified exactly
+      (expr/simplify.py) when first bred from or shown, so the short form is
+      what is bred and stored for the nine; off only to measure what that costs
+      the search (stepping stones; what is shown is simplified either way).
     - ``blend``: r > 0 puts in each nine (when it fits the budget and looks
       different) the cell ``(1 - r) * A + r * B`` between the pick B and the
       pick before it A (Moraglio's geometric semantic blend, simplified: after
