@@ -70,9 +70,11 @@ class _Run:
         view = view_samples_for(strategy, model)
         self.view = None if view is None else Behaviours(forest, view, params.mode, params.max_displacement)
         self._tidy: Tidy | None = None
-        # What earlier steps stored was tidied and simplified then, but for the
-        # members not used yet (State.unsimplified_from): those are looked at again.
-        self._tidy_below = len(forest) if unsimplified_from is None else unsimplified_from
+        # What earlier steps stored was tidied then (offspring and additive steps
+        # are tidied when born), and simplified, but for the members not used yet
+        # (State.unsimplified_from).
+        self._tidy_below = len(forest)
+        self._simplified_below = len(forest) if unsimplified_from is None else unsimplified_from
         self._scores: dict[Member, tuple[float, float]] = {}
         self._simplified: dict[Member, Member] = {}  # this call's simplifications (and what they gave)
 
@@ -146,7 +148,8 @@ class _Run:
         if self.strategy.digits is None:
             return members
         if self._tidy is None:
-            self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below, check_points(self.behaviours.samples))
+            self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below, check_points(self.behaviours.samples),
+                              self._simplified_below)  # fmt: skip
         out = []
         for k, member in enumerate(members):
             if changed is not None and not changed[k]:
@@ -186,7 +189,7 @@ class _Run:
         return self._simplified.get(member, member)
 
     def is_simplified(self, member: Member) -> bool:
-        return member in self._simplified or all(root < self._tidy_below for root in member)
+        return member in self._simplified or all(root < self._simplified_below for root in member)
 
     def fitness(
         self, members: list[Member], picks: list[Member], posterior: Posterior | None = None
