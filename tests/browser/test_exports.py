@@ -110,12 +110,13 @@ def test_one_loop_recorded_from_the_grid_and_solo(watched: Watched, live_server,
     assert stream["codec_name"] == ("vp8" if fmt == "webm" else "gif")
     assert max(int(stream["width"]), int(stream["height"])) == 240
     assert float(probe["format"]["duration"]) == pytest.approx(20.0, abs=0.6)
-    # The frames move: the first and a later one differ.
-    raw = subprocess.run([need("ffmpeg"), "-v", "error", "-i", str(path), "-vf", f"select=eq(n\\,0)+eq(n\\,{5 * fps})",
-                          "-vsync", "0", "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True, timeout=120,
-                         check=True).stdout
-    first, later = np.frombuffer(raw, np.uint8).reshape(2, -1).astype(int)
-    assert np.count_nonzero(np.abs(first - later) > 16) > 0.002 * first.size
+    # The frames move: the first and some later one differ (any later one: a cell's
+    # motion may come back near where it started at one moment of the loop).
+    raw = subprocess.run([need("ffmpeg"), "-v", "error", "-i", str(path), "-vsync", "0", "-f", "rawvideo",
+                          "-pix_fmt", "gray", "-"], capture_output=True, timeout=120, check=True).stdout
+    frames = np.frombuffer(raw, np.uint8).reshape(20 * fps, -1).astype(int)
+    changed = max(np.count_nonzero(np.abs(frames[0] - later) > 16) for later in frames[1:])
+    assert changed > 0.002 * frames[0].size
     no_errors(watched)
 
 
