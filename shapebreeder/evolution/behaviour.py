@@ -61,11 +61,7 @@ class Behaviours:
         # An upper bound of |value| per node (numeric.bound), kept past _trim: a
         # node's values never change.
         self._bounds: dict[int, float] = {}
-        with np.errstate(all="ignore"):
-            self._variable_bounds = {
-                name: float(np.abs(value).max(initial=0.0)) if np.isfinite(value).all() else float("inf")
-                for name, value in samples.variables.items()
-            }
+        self._variable_bounds = {name: numeric.value_bound(value) for name, value in samples.variables.items()}
         self._bytes = 0
         self._rows: dict[Member, tuple[np.ndarray, bool]] = {}
         self._rows_bytes = 0

@@ -437,13 +437,13 @@ def _state(
     # Keep only the nodes the population (and the remembered rounds) reach: the
     # state's JSON stays small.
     remembered = [m for r in rounds for m in r.members()]
-    every = members + remembered
-    raw = [m for m in every if not run.is_simplified(m)] if run.lazy else []
+    simplified, raw = [], []
+    for member in members + remembered:
+        (simplified if not run.lazy or run.is_simplified(member) else raw).append(member)
     # The simplified members' nodes first, then what only the others reach: their
     # nodes are the ones to look at when they are first used (State.unsimplified_from).
-    simplified = [m for m in every if not raw or run.is_simplified(m)]
-    forest, mapping = run.forest.compact((r for m in simplified for r in m), (r for m in raw for r in m))
-    unsimplified_from = len(forest.closure(mapping[r] for m in simplified for r in m)) if run.lazy else None
+    forest, mapping, boundary = run.forest.compact_split((r for m in simplified for r in m), (r for m in raw for r in m))
+    unsimplified_from = boundary if run.lazy else None
     remap = lambda member: tuple(mapping[r] for r in member)  # noqa: E731
     members = [remap(member) for member in members]
     rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others))) for r in rounds]

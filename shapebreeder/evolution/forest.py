@@ -127,9 +127,14 @@ class Forest:
 
     def compact(self, roots: Iterable[int], later: Iterable[int] = ()) -> tuple["Forest", dict[int, int]]:
         """A new forest holding only what ``roots`` (and ``later``) reach, and the
-        old -> new id map.  What only ``later`` reaches comes after all the rest
-        (children still before parents: what ``roots`` reach reaches nothing of it),
-        from id ``len(self.closure(roots))`` on."""
+        old -> new id map (``compact_split``)."""
+        fresh, mapping, _ = self.compact_split(roots, later)
+        return fresh, mapping
+
+    def compact_split(self, roots: Iterable[int], later: Iterable[int]) -> tuple["Forest", dict[int, int], int]:
+        """``compact``, and the id from which on the nodes are those only ``later``
+        reaches: they come after all the rest (children still before parents: what
+        ``roots`` reach reaches nothing of it)."""
         fresh = Forest()
         mapping: dict[int, int] = {}
         nodes, heights, sizes = self.nodes, self.heights, self.sizes
@@ -145,7 +150,7 @@ class Forest:
             fresh.sizes.append(sizes[ident])
         # Keys are distinct already (they were in this forest): index them at once.
         fresh._index = dict(zip(fresh.nodes, range(len(fresh.nodes))))
-        return fresh, mapping
+        return fresh, mapping, len(first)
 
     # --- JSON: one entry per node; a number is a constant, a string a variable,
     # a list [name, child id, ...] a primitive (ids are indices into the list).

@@ -203,6 +203,13 @@ UNSATURATED: dict[str, Callable[..., np.ndarray]] = {
 }
 
 
+def value_bound(values: np.ndarray) -> float:
+    """An upper bound of |value| over ``values`` (a variable's samples), to start
+    ``bound`` from: inf if any is not finite."""
+    with np.errstate(all="ignore"):
+        return float(np.abs(values).max(initial=0.0)) if np.isfinite(values).all() else math.inf
+
+
 def bound(name: str, children: Sequence[float]) -> float:
     """An upper bound of |value| of primitive ``name`` on children bounded by
     ``children`` (inf if none is known)."""

@@ -42,8 +42,6 @@ from .tree import MAX_CONSTANT, Genome, Tree
 log = logging.getLogger(__name__)
 # The evaluator's functions: the table's, or faster ones that numeric checked give the same values.
 FUNCTIONS = getattr(numeric, "FUNCTIONS", None) or getattr(numeric, "_FUNCTIONS")
-# Unsaturated products and quotients, where they are what FUNCTIONS computes (as behaviour.py).
-_UNSATURATED = {name: f for name, f in numeric.UNSATURATED.items() if FUNCTIONS.get(name) is numeric._FUNCTIONS[name]}
 
 CONSTANT = "#"  # the key of a constant node: (CONSTANT, value); the engine's Forest uses the same
 # Pointwise tolerance of a rewrite outside floor/ceil: RELATIVE x (|old| + |new|)
@@ -153,11 +151,7 @@ class Checker:
         self.store = store
         self._values: dict[int, np.ndarray] = {}
         self._bounds: dict[int, float] = {}  # an upper bound of |value| per node (numeric.bound)
-        with np.errstate(invalid="ignore"):
-            self._variable_bounds = {
-                name: float(np.abs(value).max(initial=0.0)) if np.isfinite(value).all() else math.inf
-                for name, value in self.variables.items()
-            }
+        self._variable_bounds = {name: numeric.value_bound(value) for name, value in self.variables.items()}
         self.rejected: list[tuple[str, str, str]] = []  # (rule, old text, new text)
 
     def values(self, ident: int) -> np.ndarray:
@@ -177,7 +171,8 @@ class Checker:
             arguments = [self.values(child) for child in key[1:]]
             bound = numeric.bound(name, [self._bounds[child] for child in key[1:]])
             # A product (quotient) far within saturation skips it: the same values (numeric.SAFE_BOUND).
-            function = _UNSATURATED[name] if name in _UNSATURATED and bound <= numeric.SAFE_BOUND else FUNCTIONS[name]
+            unsaturated = numeric.UNSATURATED.get(name) if bound <= numeric.SAFE_BOUND else None
+            function = unsaturated or FUNCTIONS[name]
             value = np.asarray(function(*arguments), dtype=np.float32)
         self._values[ident] = value
         self._bounds[ident] = bound
