@@ -22,6 +22,7 @@ the default model (the human):
 (e) with ``--generations N``: the grid with the nine of a second evolution (seed 1
     too) bred N generations by a seeded person picking at random, against (c) at
     generation 0: trees grow with the picks, and so does the vertex shader's work.
+    Frames are counted once the history strip has drawn its pictures (STRIP_DRAWN).
 (f) with ``--generations N``: (e) against (c) on the same pixels: each of the nine
     computes its own tree for every vertex, but its displacement is multiplied by a
     uniform the page leaves at 0, so every cell draws the rest pose. (e) / (c) is
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import re
 import socket
@@ -68,12 +70,45 @@ SB_F0 = re.compile(r"(float sb_f0\(float x, float y, float z, float t\) \{)[^}]*
 # The line that scales the displacement (glsl.displacement_function).
 SCALED = "vec3 d = sb_amplitude * "
 
-COUNT_FRAMES = """async ([hooks, seconds]) => {
-  const read = () => window[hooks].frames;
-  const frames0 = read(), t0 = performance.now();
-  await new Promise((resolve) => setTimeout(resolve, seconds * 1000));
-  return (read() - frames0) / ((performance.now() - t0) / 1000);
+FRAMES = "(hooks) => window[hooks].frames"
+# The history strip draws a picture for each generation in view, through the grid's
+# renderer, one per task after the page opens (ui/historyStrip.ts): seconds of
+# compiles and read-backs at generation 30, none at 0. Frames are counted after it.
+STRIP_DRAWN = """() => {
+  const strip = document.getElementById('history');
+  if (strip === null) return true;
+  const box = strip.getBoundingClientRect();
+  return [...strip.querySelectorAll('.history-tile:not(.latest)')].every((tile) => {
+    const r = tile.getBoundingClientRect();
+    return !(r.right > box.left && r.left < box.right) || tile.querySelector('.history-blank') === null;
+  });
 }"""
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def gpu_processes() -> list[int]:
+    """Chromium's GPU processes: where SwiftShader draws, on the CPU."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                command = (entry / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"chrom" in command and b"--type=gpu-process" in command:
+                found.append(int(entry.name))
+    return found
+
+
+def cpu_seconds(pids: list[int]) -> float:
+    total = 0.0
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / CLOCK_TICKS  # utime + stime
+    return total
 
 
 def free_port() -> int:
@@ -195,9 +230,19 @@ def plain_page(browser, url: str, width: int, height: int, scale: float):
     return page
 
 
-def fps(page, hooks: str, warmup: float, seconds: float) -> float:
+def fps(page, hooks: str, warmup: float, seconds: float) -> tuple[float, float]:
+    """(frames per second, CPU ms of the GPU process per frame): on a shared machine the
+    first moves with the load, the second much less (it is the work a frame costs)."""
+    if hooks == "__shapebreeder":
+        page.wait_for_timeout(500)  # the strip's tiles are observed after the nine arrive
+        page.wait_for_function(STRIP_DRAWN, timeout=120_000)
     page.wait_for_timeout(warmup * 1000)
-    return page.evaluate(COUNT_FRAMES, [hooks, seconds])
+    pids = gpu_processes()
+    frames0, cpu0, t0 = page.evaluate(FRAMES, hooks), cpu_seconds(pids), time.monotonic()
+    page.wait_for_timeout(seconds * 1000)
+    frames1, cpu1, t1 = page.evaluate(FRAMES, hooks), cpu_seconds(pids), time.monotonic()
+    frames = max(1, frames1 - frames0)
+    return frames / (t1 - t0), 1000 * (cpu1 - cpu0) / frames
 
 
 def next_generation_timings(page, count: int) -> list[dict]:
@@ -276,25 +321,36 @@ def main() -> None:
             server.terminate()
             server.wait(timeout=10)
 
-    plain, app, own = (statistics.median(figures[k]) for k in ("plain", "app", "app_own"))
+    def rate(key: str) -> float:
+        return statistics.median(f[0] for f in figures[key])
+
+    def cost(key: str) -> str:
+        return f"{statistics.median(f[1] for f in figures[key]):5.0f} ms"
+
+    plain, app, own = rate("plain"), rate("app"), rate("app_own")
     ratio = app / plain if plain > 0 else float("nan")
     print(f"renderer: {renderer}")
     print(f"canvas: {size[0]} x {size[1]} CSS px at {args.scale:g} device px each, the human, nine cells; "
-          f"median of {rounds} round(s)")
-    print(f"(a) plain three.js, one trivial displacement:     {plain:6.2f} frames/s")
-    print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s")
+          f"median of {rounds} round(s); frames/s, then the GPU process's CPU time per frame (SwiftShader "
+          f"draws on the CPU: the steadier figure on a shared machine)")
+    print(f"(a) plain three.js, one trivial displacement:     {plain:6.2f} frames/s  {cost('plain')}")
+    print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s  {cost('app')}")
     print(f"    ratio (b) / (a): {ratio:5.2f}   target >= {RATIO_TARGET}: {'met' if ratio >= RATIO_TARGET else 'NOT MET'}")
-    print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s   ({own / plain:4.2f} of (a)); "
-          f"GLSL operations per vertex, median {statistics.median(ops['own']):.0f} (max {max(ops['own'])})")
+    print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s  {cost('app_own')}   "
+          f"({own / plain:4.2f} of (a)); GLSL operations per vertex, median {statistics.median(ops['own']):.0f} "
+          f"(max {max(ops['own'])})")
     if figures["long"]:
-        long = statistics.median(figures["long"])
-        print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s   "
-              f"({long / own:4.2f} of (c) at generation 0; target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'}); "
+        long = rate("long")
+        work = statistics.median(f[1] for f in figures["app_own"]) / statistics.median(f[1] for f in figures["long"])
+        print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s  "
+              f"{cost('long')}   ({long / own:4.2f} of (c)'s frames/s at generation 0, target >= 0.9: "
+              f"{'met' if long >= 0.9 * own else 'NOT MET'}; {work:4.2f} of its CPU per frame, inverted); "
               f"GLSL operations per vertex, median {statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
-        still_own, still_long = statistics.median(figures["still_own"]), statistics.median(figures["still_long"])
+        still_own, still_long = rate("still_own"), rate("still_long")
         print(f"(f) the same on the same pixels (each cell computes its tree, draws the rest pose): "
-              f"generation 0 {still_own:6.2f}, generation {args.generations} {still_long:6.2f} frames/s   "
-              f"({still_long / still_own:4.2f}; the rest of (e)'s loss is the bred shapes' pixels)")
+              f"generation 0 {still_own:6.2f} frames/s {cost('still_own')}, generation {args.generations} "
+              f"{still_long:6.2f} frames/s {cost('still_long')}   ({still_long / still_own:4.2f}; the rest of (e)'s "
+              f"loss is the bred shapes' pixels)")
     print(f"(d) Next generation to the new nine on screen, {len(timings)} presses, ms (median, min-max):")
     for phase in ("request", "compile", "frame", "total"):
         values = [t[phase] for t in timings]
