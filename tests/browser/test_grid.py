@@ -210,6 +210,9 @@ def test_a_software_rasteriser_draws_without_multisampling(browser, live_server)
     assert quality["renderer"] == renderer
     assert quality["antialias"] is False and quality["multisampled"] is False
     assert quality["pixelRatio"] == 1
+    # Diffuse shading: the standard material's specular term costs every covered pixel.
+    assert quality["shading"] == "lambert"
+    assert page.evaluate("window.__shapebreeder.info().materials") == ["MeshLambertMaterial"]
     # Drawn all the same: nine lit cells, no errors.
     frame = read_canvas(page)
     background = np.array(page.evaluate("window.__shapebreeder.background"), dtype=np.uint8)

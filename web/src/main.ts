@@ -167,7 +167,7 @@ const collection = new Collection({
   amplitude: () => amplitude,
   redraw: () => (dirty = true),
 });
-const thumbnails = new OffscreenView(grid.renderer, grid.uniforms);
+const thumbnails = new OffscreenView(grid.renderer, grid.uniforms, grid.quality.shading);
 const historyStrip = new HistoryStrip(byId('history'), {
   lineage: new Lineage(api),
   draw: drawThumbnail,

@@ -7,13 +7,13 @@ import {
   DirectionalLight,
   HemisphereLight,
   Mesh,
-  MeshStandardMaterial,
   PerspectiveCamera,
   Scene,
   WebGLRenderer,
 } from 'three';
 import { geometryFromJson } from '../rendering/models';
 import { probeRenderer, qualityFor } from '../rendering/renderQuality';
+import { createSurfaceMaterial } from '../rendering/shaders';
 
 declare global {
   interface Window {
@@ -45,7 +45,7 @@ async function main(): Promise<void> {
   const response = await fetch('/api/models/human');
   const geometry = geometryFromJson(((await response.json()) as { model: unknown }).model);
   const time = { value: 0 };
-  const material = new MeshStandardMaterial({ color: 0xd8d8d8, roughness: 0.6, flatShading: true });
+  const material = createSurfaceMaterial(quality.shading);
   material.onBeforeCompile = (shader) => {
     shader.uniforms['sbTime'] = time;
     shader.vertexShader = shader.vertexShader

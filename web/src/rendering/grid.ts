@@ -54,6 +54,8 @@ export interface CellReport {
 export interface GridInfo {
   programs: number;
   geometries: number;
+  /** The cells' material types (renderQuality.ts chooses), each once. */
+  materials: string[];
   /** What the context was made with (renderQuality.ts) and what it got. */
   quality: RenderQuality & { multisampled: boolean; pixelRatio: number };
 }
@@ -140,7 +142,7 @@ export class Grid {
     this.individuals = individuals.slice(0, CELL_COUNT);
     this.meshes.forEach((mesh, i) => {
       const individual = this.individuals[i];
-      mesh.material = individual ? createDisplacementMaterial(individual.glsl, this.uniforms) : [];
+      mesh.material = individual ? createDisplacementMaterial(individual.glsl, this.uniforms, this.quality.shading) : [];
       this.overlays.showCaption(i, individual?.text ?? null);
     });
     this.compileCells();
@@ -226,6 +228,7 @@ export class Grid {
     return {
       programs: this.renderer.info.programs?.length ?? 0,
       geometries: this.renderer.info.memory.geometries,
+      materials: [...new Set(this.meshes.flatMap((mesh) => (Array.isArray(mesh.material) ? [] : [mesh.material.type])))],
       quality: {
         ...this.quality,
         multisampled: this.renderer.getContext().getContextAttributes()?.antialias === true,

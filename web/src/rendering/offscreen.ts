@@ -3,7 +3,7 @@
 // live preview of a gallery item. Lit and shaded as a cell is (grid.ts), on the same
 // uniforms, so it looks like the cell it came from.
 //
-//   const view = new OffscreenView(grid.renderer, grid.uniforms);
+//   const view = new OffscreenView(grid.renderer, grid.uniforms, grid.quality.shading);
 //   const png = view.snapshot(geometry, individual.glsl, grid.rig.master, 256);
 import { Color, Mesh, PerspectiveCamera, SRGBColorSpace, Scene, WebGLRenderTarget } from 'three';
 import type { BufferGeometry, DirectionalLight, Material, Object3D, WebGLRenderer } from 'three';
@@ -11,6 +11,7 @@ import { FIELD_OF_VIEW, fitVerticalFov } from './cameras';
 import { BACKGROUND, addCellLights, placeKeyLight } from './grid';
 import { createDisplacementMaterial } from './shaders';
 import type { DisplacementUniforms } from './shaders';
+import type { Shading } from './renderQuality';
 
 export class OffscreenView {
   private readonly scene = new Scene();
@@ -24,6 +25,8 @@ export class OffscreenView {
   constructor(
     private readonly renderer: WebGLRenderer,
     private readonly uniforms: DisplacementUniforms,
+    /** The grid's (renderQuality.ts), so a picture looks like its cell. */
+    private readonly shading: Shading = 'standard',
   ) {
     this.keyLight = addCellLights(this.scene);
     // The displacement moves vertices past the bounding sphere; never cull.
@@ -67,7 +70,7 @@ export class OffscreenView {
     const renderer = this.renderer;
     if (this.glsl !== glsl) {
       (this.mesh.material as Material).dispose();
-      this.mesh.material = createDisplacementMaterial(glsl, this.uniforms);
+      this.mesh.material = createDisplacementMaterial(glsl, this.uniforms, this.shading);
       this.glsl = glsl;
     }
     this.mesh.geometry = geometry;

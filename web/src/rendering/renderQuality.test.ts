@@ -21,7 +21,7 @@ describe('render quality', () => {
         'Apple Software Renderer',
       ],
       true,
-      { antialias: false, maxPixelRatio: 1 },
+      { antialias: false, maxPixelRatio: 1, shading: 'lambert' },
     );
   });
 
@@ -36,7 +36,7 @@ describe('render quality', () => {
         '',
       ],
       false,
-      { antialias: true, maxPixelRatio: 2 },
+      { antialias: true, maxPixelRatio: 2, shading: 'standard' },
     );
   });
 });

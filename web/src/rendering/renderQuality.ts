@@ -1,15 +1,22 @@
-// How much a frame may cost: multisampling and a high-density canvas where a GPU
-// draws, neither where the browser draws WebGL on the CPU (SwiftShader, llvmpipe,
-// Windows' basic driver). There 4x multisampling costs about 3.6 of every 4.6
-// units of a frame (bench/render.py, docs/design-notes.md), so a person without
-// a GPU sees about a quarter of the frames; a pixel ratio of 2 would cost 4x more.
+// How much a frame may cost: multisampling, a high-density canvas and the standard
+// (physically based) material where a GPU draws; none of them where the browser
+// draws WebGL on the CPU (SwiftShader, llvmpipe, Windows' basic driver). There 4x
+// multisampling costs about 3.6 of every 4.6 units of a frame (bench/render.py,
+// docs/design-notes.md), so a person without a GPU sees about a quarter of the
+// frames; a pixel ratio of 2 would cost 4x more; and every covered pixel pays for
+// the standard material's specular term, so a bred shape that streaks across its
+// cell costs a fifth more per frame than with diffuse (Lambert) shading.
 
 /** Renderer names of WebGL drawn in software, as browsers report them. */
 const SOFTWARE = /swiftshader|llvmpipe|softpipe|software|basic render driver/i;
 
+/** The cells' material: 'standard' (diffuse and specular) or 'lambert' (diffuse only). */
+export type Shading = 'standard' | 'lambert';
+
 export interface RenderQuality {
   antialias: boolean;
   maxPixelRatio: number;
+  shading: Shading;
   /** The renderer's name as the browser reports it ('' when it reports none). */
   renderer: string;
 }
@@ -22,7 +29,7 @@ export function isSoftwareRenderer(renderer: string): boolean {
 /** The quality for a browser whose WebGL renderer is called `renderer`. */
 export function qualityFor(renderer: string): RenderQuality {
   const software = isSoftwareRenderer(renderer);
-  return { antialias: !software, maxPixelRatio: software ? 1 : 2, renderer };
+  return { antialias: !software, maxPixelRatio: software ? 1 : 2, shading: software ? 'lambert' : 'standard', renderer };
 }
 
 /**

@@ -1,4 +1,4 @@
-import { ShaderLib } from 'three';
+import { MeshLambertMaterial, MeshStandardMaterial, ShaderLib } from 'three';
 import { describe, expect, it } from 'vitest';
 import {
   DISPLACEMENT_LINE,
@@ -59,10 +59,22 @@ describe('hashString and programKey', () => {
 describe('createDisplacementMaterial', () => {
   it('is the flat-shaded standard material the design asks for', () => {
     const material = createDisplacementMaterial(GLSL, createDisplacementUniforms());
-    expect(material.type).toBe('MeshStandardMaterial');
+    expect(material).toBeInstanceOf(MeshStandardMaterial);
     expect(material.flatShading).toBe(true);
-    expect(material.roughness).toBe(0.6);
+    expect((material as MeshStandardMaterial).roughness).toBe(0.6);
     expect(material.color.getHex()).toBe(0xd8d8d8);
+  });
+
+  it('is diffuse only where a software rasteriser draws, with its own programs', () => {
+    const uniforms = createDisplacementUniforms();
+    const lambert = createDisplacementMaterial(GLSL, uniforms, 'lambert');
+    expect(lambert).toBeInstanceOf(MeshLambertMaterial);
+    expect(lambert.flatShading).toBe(true);
+    expect(lambert.color.getHex()).toBe(0xd8d8d8);
+    const shader = { uniforms: {}, vertexShader: ShaderLib.lambert.vertexShader };
+    lambert.onBeforeCompile(shader as never, undefined as never);
+    expect(shader.vertexShader).toContain(DISPLACEMENT_LINE);
+    expect(lambert.customProgramCacheKey()).not.toBe(createDisplacementMaterial(GLSL, uniforms).customProgramCacheKey());
   });
 
   it('shares one set of uniform objects across materials', () => {

@@ -1,6 +1,7 @@
 // Materials for individuals: three's MeshStandardMaterial with the server's GLSL
 // spliced into its vertex shader (the contract is shapebreeder/expr/glsl.py).
-import { MeshStandardMaterial } from 'three';
+import { MeshLambertMaterial, MeshStandardMaterial } from 'three';
+import type { Shading } from './renderQuality';
 
 /** The line that applies the displacement, after `#include <begin_vertex>`. */
 export const DISPLACEMENT_LINE =
@@ -59,17 +60,29 @@ export function programKey(glsl: string): string {
   return `shapebreeder-${hashString(glsl)}`;
 }
 
+/** The cells' colour, and the standard material's roughness (shared with bench.html). */
+export const SURFACE = { color: 0xd8d8d8, roughness: 0.6 };
+
+/** A flat-shaded material of `shading`'s kind, undisplaced (renderQuality.ts chooses). */
+export function createSurfaceMaterial(shading: Shading): MeshStandardMaterial | MeshLambertMaterial {
+  return shading === 'lambert'
+    ? new MeshLambertMaterial({ color: SURFACE.color, flatShading: true })
+    : new MeshStandardMaterial({ ...SURFACE, flatShading: true });
+}
+
 /**
- * A flat-shaded standard material displaced by `glsl`. Flat shading takes normals
- * from screen-space derivatives of the displaced position, so lighting follows the
- * deformation without recomputing normals.
+ * A flat-shaded material displaced by `glsl`: standard, or Lambert where a software
+ * rasteriser draws (renderQuality.ts). Flat shading takes normals from screen-space
+ * derivatives of the displaced position, so lighting follows the deformation
+ * without recomputing normals.
  */
 export function createDisplacementMaterial(
   glsl: string,
   uniforms: DisplacementUniforms,
-): MeshStandardMaterial {
-  const material = new MeshStandardMaterial({ color: 0xd8d8d8, roughness: 0.6, flatShading: true });
-  const key = programKey(glsl);
+  shading: Shading = 'standard',
+): MeshStandardMaterial | MeshLambertMaterial {
+  const material = createSurfaceMaterial(shading);
+  const key = `${programKey(glsl)}-${shading}`;
   material.onBeforeCompile = (shader) => {
     Object.assign(shader.uniforms, uniforms);
     shader.vertexShader = spliceDisplacement(shader.vertexShader, glsl);

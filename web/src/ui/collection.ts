@@ -108,7 +108,7 @@ export class Collection {
       loadPerturbation: (file) => this.loadPerturbation(file),
     });
     this.models = this.modelChoice.stage;
-    this.offscreen = new OffscreenView(grid.renderer, grid.uniforms);
+    this.offscreen = new OffscreenView(grid.renderer, grid.uniforms, grid.quality.shading);
     this.gallery = new Gallery({
       list: async (query) => {
         const page = await api.listPerturbations(query);
