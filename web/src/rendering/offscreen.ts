@@ -26,7 +26,7 @@ export class OffscreenView {
     private readonly renderer: WebGLRenderer,
     private readonly uniforms: DisplacementUniforms,
     /** The grid's (renderQuality.ts), so a picture looks like its cell. */
-    private readonly shading: Shading = 'standard',
+    private readonly shading: Shading,
   ) {
     this.keyLight = addCellLights(this.scene);
     // The displacement moves vertices past the bounding sphere; never cull.

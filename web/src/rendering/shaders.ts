@@ -60,8 +60,8 @@ export function programKey(glsl: string): string {
   return `shapebreeder-${hashString(glsl)}`;
 }
 
-/** The cells' colour, and the standard material's roughness (shared with bench.html). */
-export const SURFACE = { color: 0xd8d8d8, roughness: 0.6 };
+/** The cells' colour, and the standard material's roughness. */
+const SURFACE = { color: 0xd8d8d8, roughness: 0.6 };
 
 /** A flat-shaded material of `shading`'s kind, undisplaced (renderQuality.ts chooses). */
 export function createSurfaceMaterial(shading: Shading): MeshStandardMaterial | MeshLambertMaterial {
