@@ -324,8 +324,11 @@ def main() -> None:
     def rate(key: str) -> float:
         return statistics.median(f[0] for f in figures[key])
 
+    def ms(key: str) -> float:
+        return statistics.median(f[1] for f in figures[key])
+
     def cost(key: str) -> str:
-        return f"{statistics.median(f[1] for f in figures[key]):5.0f} ms"
+        return f"{ms(key):5.0f} ms"
 
     plain, app, own = rate("plain"), rate("app"), rate("app_own")
     ratio = app / plain if plain > 0 else float("nan")
@@ -341,7 +344,7 @@ def main() -> None:
           f"(max {max(ops['own'])})")
     if figures["long"]:
         long = rate("long")
-        work = statistics.median(f[1] for f in figures["app_own"]) / statistics.median(f[1] for f in figures["long"])
+        work = ms("app_own") / ms("long")
         print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s  "
               f"{cost('long')}   ({long / own:4.2f} of (c)'s frames/s at generation 0, target >= 0.9: "
               f"{'met' if long >= 0.9 * own else 'NOT MET'}; {work:4.2f} of its CPU per frame, inverted); "

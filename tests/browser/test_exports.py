@@ -15,10 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from consumers import need
-from shapebreeder.expr import glsl, validate_genome
-from shapebreeder.expr.parse import parse
-from shapebreeder.expr.tree import genome_text
 from test_breeding import no_errors, start, state, watched  # noqa: F401 (fixture)
+from test_grid import first_cell_as
 from test_gallery import create_perturbation, open_gallery, open_item
 from test_grid import READY_TIMEOUT_MS, Watched
 
@@ -88,17 +86,7 @@ def test_one_loop_recorded_from_the_grid_and_solo(watched: Watched, live_server,
     ffprobe = need("ffprobe")
     # A random first nine may have no cell that moves visibly at 240 pixels (log(t)
     # creeps): make the first one a wave, so the loop's frames must differ.
-    wave = validate_genome({"mode": "uniform", "trees": [parse("1.5 * sin(y + t)")]})
-
-    def make_cell_one_wave(route) -> None:
-        if route.request.method != "POST":
-            return route.continue_()
-        response = route.fetch()
-        body = response.json()
-        body["shown"][0].update(genome=wave.to_json(), text=genome_text(wave), glsl=glsl.three_snippet(wave), extent=None)
-        route.fulfill(response=response, body=json.dumps(body))
-
-    watched.page.route("**/api/evolutions", make_cell_one_wave)
+    watched.page.route("**/api/evolutions", first_cell_as("1.5 * sin(y + t)"))
     page = start(watched, live_server)
     page.evaluate(f"window.__shapebreederCollection.setRecording({{ fps: {fps}, maxSize: 240 }})")
     if fmt == "gif":  # the solo view of a cell that moves in t

@@ -148,6 +148,26 @@ def save_screenshot(page, tmp_path: Path) -> Path:
     return path
 
 
+def first_cell_as(text: str):
+    """A route handler for the new evolution's POST: its first cell becomes ``text``
+    (a uniform displacement), as the server would send it, framed as the rest pose."""
+    from shapebreeder.expr import glsl, validate_genome
+    from shapebreeder.expr.parse import parse
+    from shapebreeder.expr.tree import genome_text
+
+    genome = validate_genome({"mode": "uniform", "trees": [parse(text)]})
+
+    def handler(route) -> None:
+        if route.request.method != "POST":
+            return route.continue_()
+        response = route.fetch()
+        body = response.json()
+        body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome), extent=None)
+        route.fulfill(response=response, body=json.dumps(body))
+
+    return handler
+
+
 def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_server, tmp_path):
     # A fixed seed: the engine judges look-alikes on the paper's sample grid, so an
     # unlucky random start can show two cells that look alike on the model itself.
@@ -224,20 +244,8 @@ def test_a_software_rasteriser_draws_without_multisampling(browser, live_server)
 def test_time_moves_the_cells_that_use_it(watched: Watched, live_server):
     page = watched.page
 
-    def make_cell_one_wave(route) -> None:
-        # A random first generation may not use t at all: make cell 1 use it.
-        if route.request.method != "POST":
-            return route.continue_()
-        response = route.fetch()
-        body = response.json()
-        first = body["shown"][0]
-        first["glsl"], count = re.subn(r"(float sb_f0\(float x, float y, float z, float t\) \{ return ).*?; \}",
-                                       r"\1sin(y + t); }", first["glsl"])
-        assert count == 1, first["glsl"]
-        first["text"] = "sin(y + t)"
-        route.fulfill(response=response, body=json.dumps(body))
-
-    page.route("**/api/evolutions", make_cell_one_wave)
+    # A random first generation may not use t at all: make cell 1 use it.
+    page.route("**/api/evolutions", first_cell_as("sin(y + t)"))
     before = open_grid(watched, live_server)
     page.evaluate("() => window.__shapebreeder.setTime(2.5)")
     after = read_canvas(page)
