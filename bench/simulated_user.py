@@ -143,7 +143,9 @@ def run(job: Job) -> dict:
     goal = viewer.see(target)
     user = random.Random(job.seed * 7919 + 1)
     closest, dead_cells, duplicates, cells, seconds = [], 0, 0, 0, 0.0
+    felt: list[float] = []  # the closest by the person's own distance, after each pick
     chars: list[int] = []
+    texts: list[str] = []
     ops: list[int] = []
     offenders: list[str] = []  # the dead and duplicate cells' equations, for whoever chases them
     seen: dict[str, people.Seen] = {}  # the last nine, by genome
@@ -170,8 +172,10 @@ def run(job: Job) -> dict:
             perceived.append(viewer.perceived(person, cell, goal))
         seen = now
         closest.append(min(yardstick))
+        felt.append(min(perceived))
         if k == EQUATIONS_AT:  # what the person reads, and what the GPU computes, of the nine
-            chars = [len(shown_text(i.genome)) for i in state.shown]
+            texts = [shown_text(i.genome) for i in state.shown]
+            chars = [len(text) for text in texts]
             ops = [glsl.operations(glsl.displacement_function(shown_genome(i.genome))) for i in state.shown]
         if k == job.picks:
             break
@@ -185,9 +189,9 @@ def run(job: Job) -> dict:
     return {
         "config": job.config, "model": job.model, "person": job.person, "split": job.split,
         "target": job.target["name"], "kind": job.target["kind"], "mode": target.mode, "seed": job.seed,
-        "closest": closest, "dead": dead_cells, "duplicates": duplicates, "cells": cells,
+        "closest": closest, "felt": felt, "dead": dead_cells, "duplicates": duplicates, "cells": cells,
         "seconds": seconds, "steps": job.picks + 1, "best": genome_text(best), "offenders": offenders,
-        "chars": chars, "ops": ops,
+        "chars": chars, "ops": ops, "equations": texts,
     }  # fmt: skip
 
 
