@@ -27,10 +27,12 @@ import lzma
 from typing import Any
 
 DELTA_FORMAT = 1
-# LZMA2 at preset 6 (a third smaller than zlib here), with a 256 KB window instead of
-# 8 MB: a delta's JSON is far smaller, and the big window's setup was a quarter of the
-# time.  The decoder's window may be larger than the encoder's, never smaller.
-_ENCODE = [{"id": lzma.FILTER_LZMA2, "preset": 6, "dict_size": 1 << 18}]
+# LZMA2 (smaller than zlib here) at preset 1, with a 256 KB window instead of 8 MB: a
+# delta's JSON is far smaller, and the big window's setup was a quarter of the time.
+# Preset 6 made deltas 8 % smaller (3.39 against 3.68 kB) at three times the time
+# (2.2 against 0.7 ms a step).  Deltas written at either read back with one decoder:
+# its window may be larger than the encoder's, never smaller.
+_ENCODE = [{"id": lzma.FILTER_LZMA2, "preset": 1, "dict_size": 1 << 18}]
 _DECODE = [{"id": lzma.FILTER_LZMA2, "preset": 6}]
 
 

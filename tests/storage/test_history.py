@@ -37,6 +37,18 @@ def test_every_delta_gives_back_the_state_it_was_made_from(mode):
         assert len(blob) < size
 
 
+def test_deltas_written_at_the_earlier_preset_still_read_back(monkeypatch):
+    """Deltas stored before the encoder's preset changed (6, now 1) decode as they were."""
+    states = _states(2)
+    monkeypatch.setattr(history, "_ENCODE", [{**history._ENCODE[0], "preset": 6}])
+    earlier = [history.encode(old, new) for old, new in zip(states, states[1:])]
+    monkeypatch.undo()
+    now = [history.encode(old, new) for old, new in zip(states, states[1:])]
+    assert all(blob is not None for blob in earlier + now) and earlier != now
+    for blob, old, new in zip(earlier, states, states[1:]):
+        assert history.decode(blob, new) == old
+
+
 def test_a_state_it_cannot_rebuild_is_left_whole():
     old, new = _states(1)
     assert history.encode({**old, "nodes": {"not": "a list"}}, new) is not None  # stored in the delta as it is
