@@ -140,14 +140,21 @@ class Forest:
         nodes, heights, sizes = self.nodes, self.heights, self.sizes
         first = self.closure(roots)
         order = sorted(first) + sorted(self.closure(later) - first)
+        fresh_nodes = fresh.nodes
         for new, ident in enumerate(order):
             key = nodes[ident]
-            if len(key) > 1 and key[0] != CONSTANT:
+            # Arity 2 and 1 spelt out (most nodes): a comprehension per node was
+            # most of the loop's time.
+            if len(key) == 3 and key[0] != CONSTANT:
+                key = (key[0], mapping[key[1]], mapping[key[2]])
+            elif len(key) == 2 and key[0] != CONSTANT:
+                key = (key[0], mapping[key[1]])
+            elif len(key) > 3:
                 key = (key[0], *[mapping[c] for c in key[1:]])
             mapping[ident] = new
-            fresh.nodes.append(key)
-            fresh.heights.append(heights[ident])
-            fresh.sizes.append(sizes[ident])
+            fresh_nodes.append(key)
+        fresh.heights = [heights[ident] for ident in order]
+        fresh.sizes = [sizes[ident] for ident in order]
         # Keys are distinct already (they were in this forest): index them at once.
         fresh._index = dict(zip(fresh.nodes, range(len(fresh.nodes))))
         return fresh, mapping, len(first)
@@ -186,8 +193,17 @@ class Forest:
                     if type(child) is not int or not 0 <= child < position:
                         raise ValueError(f"node {position}: bad children")
                 nodes.append((name, *children))
-                heights.append(1 + max(heights[c] for c in children))
-                sizes.append(1 + sum(sizes[c] for c in children))
+                # Arity 1 and 2 spelt out: generators were half of reading a state.
+                if len(children) == 2:
+                    left, right = children
+                    heights.append(1 + (heights[left] if heights[left] > heights[right] else heights[right]))
+                    sizes.append(1 + sizes[left] + sizes[right])
+                elif len(children) == 1:
+                    heights.append(1 + heights[children[0]])
+                    sizes.append(1 + sizes[children[0]])
+                else:
+                    heights.append(1 + max(heights[c] for c in children))
+                    sizes.append(1 + sum(sizes[c] for c in children))
                 continue
             if kind is str:
                 if entry not in VARIABLES:
