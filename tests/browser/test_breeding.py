@@ -32,7 +32,9 @@ from test_grid import (
 pytestmark = pytest.mark.browser
 
 VIEWPORT = {"width": 600, "height": 600}
-FAST = {"population": 20}
+# A fixed seed: a random start now and then showed a cell that draws nothing or
+# fails for reasons of its own, and a test about another cell failed on it.
+FAST = {"population": 20, "seed": 20261220}
 IDLE = "() => window.__shapebreeder.ready === true && window.__shapebreeder.state().busy === null"
 
 
