@@ -15,18 +15,6 @@ def _database_url(args) -> str:
     return args.database or default_url()
 
 
-def settle_heap(_worker=None) -> None:
-    """Move everything loaded so far (modules, the app) out of the garbage
-    collector's sight.  A step makes a few hundred thousand short-lived objects,
-    and each full collection they trigger walked every long-lived object again:
-    about a tenth of a Next's CPU (docs/deploy.md).  Called once per worker,
-    once the app is loaded; nothing loaded then is ever garbage."""
-    import gc
-
-    gc.collect()
-    gc.freeze()
-
-
 def gunicorn_settings(args) -> dict:
     """What `serve` hands gunicorn: the address it was told (127.0.0.1 by default)."""
     return {
@@ -40,7 +28,6 @@ def gunicorn_settings(args) -> dict:
         # Request line and headers stay at gunicorn's limits; the body limit is Flask's
         # MAX_CONTENT_LENGTH, checked before the body is read.
         "limit_request_line": 8190,
-        "post_worker_init": settle_heap,
     }
 
 
@@ -60,7 +47,6 @@ def serve(args) -> int:
     print(f"shapebreeder: serving on http://{args.host}:{args.port}/  (database: {_redacted(url)})", flush=True)
     if args.dev:
         app = create_app(app_settings(url))
-        settle_heap()
         app.run(host=args.host, port=args.port, debug=False, threaded=True, use_reloader=False)
         return 0
     from gunicorn.app.base import BaseApplication

@@ -215,32 +215,9 @@ def test_serve_binds_loopback_and_never_debugs(monkeypatch, sqlite_url):
     assert cli.app_settings(sqlite_url)["DEBUG"] is False
     ran = {}
     monkeypatch.setattr("flask.Flask.run", lambda self, **kwargs: ran.update(kwargs, app_debug=self.debug))
-    # The dev server settles its heap too; not this test process's.
-    monkeypatch.setattr(cli, "settle_heap", lambda: ran.update(settled=True))
     args.dev = True
     assert cli.serve(args) == 0
     assert ran["host"] == "127.0.0.1" and ran["debug"] is False and ran["app_debug"] is False
-    assert ran["settled"] is True
-
-
-def test_each_worker_settles_its_heap_once_the_app_is_loaded(sqlite_url):
-    """gunicorn calls settle_heap in each worker after loading the app: what was
-    loaded leaves the collector's sight, so full collections stay cheap."""
-    import subprocess
-    import sys
-
-    from shapebreeder import cli
-
-    args = cli.build_parser().parse_args(["serve", "--database", sqlite_url])
-    assert cli.gunicorn_settings(args)["post_worker_init"] is cli.settle_heap
-    script = (
-        "import gc; from shapebreeder import cli; from shapebreeder.api import create_app; "
-        f"create_app({{'DATABASE_URL': {sqlite_url!r}}}); before = gc.get_freeze_count(); cli.settle_heap(); "
-        "print(before, gc.get_freeze_count())"
-    )
-    before, after = map(int, subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                                            check=True).stdout.split())
-    assert before == 0 and after > 10_000
 
 
 def test_serve_host_is_only_what_it_is_told(monkeypatch):
