@@ -19,10 +19,12 @@ the default model (the human):
 (d) "Next generation" to the new nine on screen, split into the request, the shader
     compile and the first frame (the page's own performance.now() marks, exposed
     as window.__shapebreeder.timings).
-(e) with ``--generations N``: the grid with the nine of a second evolution (seed 1
-    too) bred N generations by a seeded person picking at random, against (c) at
-    generation 0: trees grow with the picks, and so does the vertex shader's work.
-    Frames are counted once the history strip has drawn its pictures (STRIP_DRAWN).
+(e) with ``--generations N``: the grid with the nine of other evolutions (seed 1
+    too) bred N generations by seeded people picking at random (``--evolutions``,
+    default 3: one random picker breeds one family of shapes, and how many pixels
+    that family covers decides much of the figure), against (c) at generation 0:
+    trees grow with the picks, and so does the vertex shader's work. Frames are
+    counted once the history strip has drawn its pictures (STRIP_DRAWN).
 (f) with ``--generations N``: (e) against (c) on the same pixels: each of the nine
     computes its own tree for every vertex, but its displacement is multiplied by a
     uniform the page leaves at 0, so every cell draws the rest pose. (e) / (c) is
@@ -262,6 +264,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a smoke run: one short round")
     parser.add_argument("--generations", type=int, default=0,
                         help="a long run: also (e), a second evolution bred this many generations, against (c)")
+    parser.add_argument("--evolutions", type=int, default=3,
+                        help="with --generations: (e) and (f) over this many evolutions, bred by pickers seeded 1..N")
     parser.add_argument("--scale", type=float, default=1.0,
                         help="device pixels per CSS pixel (e.g. 0.25: a sixteenth of the pixels, the same vertices)")
     parser.add_argument("--seconds", type=float, default=None,
@@ -281,10 +285,10 @@ def main() -> None:
         server, url = start_server(Path(folder))
         try:
             evolution_id = create_evolution(url)
-            long_id = create_evolution(url) if args.generations else None
-            if long_id is not None:
-                breed(url, long_id, args.generations)
-            ops = {"own": operations(url, evolution_id), "long": operations(url, long_id) if long_id else []}
+            long_ids = [create_evolution(url) for _ in range(args.evolutions)] if args.generations else []
+            for picker, long_id in enumerate(long_ids, start=1):
+                breed(url, long_id, args.generations, seed=picker)
+            ops = {"own": operations(url, evolution_id), "long": [n for i in long_ids for n in operations(url, i)]}
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 probe = app_page(browser, url, evolution_id, args.scale)
@@ -305,14 +309,16 @@ def main() -> None:
                     page = app_page(browser, url, evolution_id, args.scale)
                     figures["app_own"].append(fps(page, "__shapebreeder", warmup, seconds))
                     page.close()
-                    if long_id is not None:
+                    for k, long_id in enumerate(long_ids):
                         page = app_page(browser, url, long_id, args.scale)
-                        figures["long"].append(fps(page, "__shapebreeder", warmup, seconds))
+                        figure = fps(page, "__shapebreeder", warmup, seconds)
+                        figures["long"].append(figure)
+                        figures.setdefault(f"long {k}", []).append(figure)
                         page.close()
-                        for key, which in (("still_own", evolution_id), ("still_long", long_id)):
-                            page = app_page(browser, url, which, args.scale, still=True)
-                            figures[key].append(fps(page, "__shapebreeder", warmup, seconds))
-                            page.close()
+                    for key, which in [("still_own", evolution_id)] * bool(long_ids) + [("still_long", i) for i in long_ids]:
+                        page = app_page(browser, url, which, args.scale, still=True)
+                        figures[key].append(fps(page, "__shapebreeder", warmup, seconds))
+                        page.close()
                 page = app_page(browser, url, evolution_id, args.scale)
                 timings = next_generation_timings(page, presses)
                 page.close()
@@ -345,10 +351,12 @@ def main() -> None:
     if figures["long"]:
         long = rate("long")
         work = ms("app_own") / ms("long")
-        print(f"(e) app grid, a second evolution's own nine at generation {args.generations}: {long:6.2f} frames/s  "
-              f"{cost('long')}   ({long / own:4.2f} of (c)'s frames/s at generation 0, target >= 0.9: "
-              f"{'met' if long >= 0.9 * own else 'NOT MET'}; {work:4.2f} of its CPU per frame, inverted); "
-              f"GLSL operations per vertex, median {statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
+        each = ", ".join(f"{rate(f'long {k}') / own:4.2f}" for k in range(len(long_ids)))
+        print(f"(e) app grid, {len(long_ids)} other evolutions' own nine at generation {args.generations}: "
+              f"{long:6.2f} frames/s  {cost('long')}   ({long / own:4.2f} of (c)'s frames/s at generation 0, "
+              f"target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'}; {work:4.2f} of its CPU per frame, "
+              f"inverted; each evolution {each}); GLSL operations per vertex, median "
+              f"{statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
         still_own, still_long = rate("still_own"), rate("still_long")
         print(f"(f) the same on the same pixels (each cell computes its tree, draws the rest pose): "
               f"generation 0 {still_own:6.2f} frames/s {cost('still_own')}, generation {args.generations} "
