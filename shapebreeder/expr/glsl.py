@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import re
 
+from typing import Mapping
+
+from . import numeric
 from .numeric import DEFAULT_MAX_DISPLACEMENT
-from .primitives import GLSL_HELPERS, PRIMITIVES
+from .primitives import GLSL_HELPERS, PRIMITIVES, PROTECTION_EPSILON
 from .tree import Genome, Tree, format_constant
 
 # The line three.js needs after `#include <begin_vertex>` (transformed and
@@ -56,22 +59,37 @@ def expression(tree: Tree) -> str:
     return out[0]
 
 
-def tree_function(name: str, tree: Tree) -> str:
+# Products and quotients whose saturation cannot bite (``bounds``, below): the same
+# values without the clamp, which on a software rasteriser (SwiftShader) cost a
+# seventh of a generation-30 frame (docs/evolution.md).  The quotient keeps its
+# protection.
+UNSATURATED_HELPERS = f"float sb_pdiv(float a, float b) {{ return abs(b) < {PROTECTION_EPSILON:.1e} ? 1.0 : a / b; }}\n"
+_UNSATURATED_GLSL = {"mul": "({} * {})", "div": "sb_pdiv({}, {})"}
+
+
+def tree_function(name: str, tree: Tree, bounds: Mapping[str, float] | None = None) -> str:
     """``float name(float x, float y, float z, float t)`` computing ``tree``, each
     repeated subtree once: a subtree used in more than one place becomes a local
     ``float sN = ...;`` (hash-consed on its structure), so the GPU does not
-    compute it again.  Without repeats the body is one ``return``."""
+    compute it again.  Without repeats the body is one ``return``.  ``bounds``:
+    see ``shared_expression``."""
     signature = f"float {name}(float x, float y, float z, float t)"
-    locals_, result = shared_expression(tree)
+    locals_, result = shared_expression(tree, bounds)
     if not locals_:
         return f"{signature} {{ return {result}; }}"
     body = "".join(f"  float {local} = {text};\n" for local, text in locals_)
     return f"{signature} {{\n{body}  return {result};\n}}"
 
 
-def shared_expression(tree: Tree) -> tuple[list[tuple[str, str]], str]:
+def shared_expression(tree: Tree, bounds: Mapping[str, float] | None = None) -> tuple[list[tuple[str, str]], str]:
     """(locals as (name, GLSL) in evaluation order, the final GLSL expression):
-    every operation node used more than once in the tree's DAG gets a local."""
+    every operation node used more than once in the tree's DAG gets a local.
+
+    ``bounds``: an upper bound of |x|, |y|, |z| and |t| wherever the code will run
+    (the model's vertices, the front end's time loop).  Each node then carries a
+    bound (numeric.bound, as the engine's evaluator does), and a product or
+    quotient bounded within numeric.SAFE_BOUND is written without its saturation,
+    which cannot change its value there (UNSATURATED_HELPERS)."""
     # Hash-cons the tree: each distinct subtree one id, children before parents.
     ids: dict[tuple, int] = {}
     keys: list[tuple] = []
@@ -102,13 +120,19 @@ def shared_expression(tree: Tree) -> tuple[list[tuple[str, str]], str]:
     root = out[0]
     texts: list[str] = []
     locals_: list[tuple[str, str]] = []
+    limits: list[float] = []  # each node's bound of |value| (inf without bounds)
     for ident, key in enumerate(keys):
         if key[0] == "var":
             texts.append(key[1])
+            limits.append(float(bounds[key[1]]) if bounds is not None else float("inf"))
         elif key[0] == "const":
             texts.append(literal(key[1]))
+            limits.append(abs(key[1]))
         else:
-            text = PRIMITIVES[key[0]].glsl.format(*(texts[child] for child in key[1:]))
+            limit = numeric.bound(key[0], [limits[child] for child in key[1:]])
+            limits.append(limit)
+            form = _UNSATURATED_GLSL.get(key[0]) if bounds is not None and limit <= numeric.SAFE_BOUND else None
+            text = (form or PRIMITIVES[key[0]].glsl).format(*(texts[child] for child in key[1:]))
             if uses[ident] > 1 and ident != root:
                 local = f"s{len(locals_)}"
                 locals_.append((local, text))
@@ -117,15 +141,17 @@ def shared_expression(tree: Tree) -> tuple[list[tuple[str, str]], str]:
     return locals_, texts[root]
 
 
-def scalar_functions(genome: Genome) -> str:
-    """The helpers and one ``float sb_fN(float x, float y, float z, float t)`` per tree.
+def scalar_functions(genome: Genome, bounds: Mapping[str, float] | None = None) -> str:
+    """The helpers and one ``float sb_fN(float x, float y, float z, float t)`` per tree
+    (``bounds``: see ``shared_expression``).
 
     Scalar code only, so it is HLSL as it stands: hlsl.py builds Unity's and Unreal's
     snippets from this same text.
     """
-    lines = [GLSL_HELPERS.rstrip("\n")]
+    helpers = GLSL_HELPERS + (UNSATURATED_HELPERS if bounds is not None else "")
+    lines = [helpers.rstrip("\n")]
     for index, tree in enumerate(genome.trees):
-        lines.append(tree_function(f"sb_f{index}", tree))
+        lines.append(tree_function(f"sb_f{index}", tree, bounds))
     return "\n".join(lines)
 
 
@@ -156,15 +182,17 @@ def displacement_body(genome: Genome, vector: str = "vec3", splat: str = "vec3({
     )
 
 
-def displacement_function(genome: Genome) -> str:
+def displacement_function(genome: Genome, bounds: Mapping[str, float] | None = None) -> str:
     """GLSL helpers plus ``sb_displacement`` for ``genome`` (shared by all targets)."""
-    return scalar_functions(genome) + "\n" + displacement_body(genome) + "\n"
+    return scalar_functions(genome, bounds) + "\n" + displacement_body(genome) + "\n"
 
 
-def three_snippet(genome: Genome) -> str:
-    """Declarations to put before three.js's ``void main()`` (see THREE_INJECTION)."""
+def three_snippet(genome: Genome, bounds: Mapping[str, float] | None = None) -> str:
+    """Declarations to put before three.js's ``void main()`` (see THREE_INJECTION).
+    ``bounds`` (x, y, z, t; see ``shared_expression``) only where the code runs
+    within them: the app's grid, on its model and time loop, not an export."""
     uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
-    return uniforms + displacement_function(genome)
+    return uniforms + displacement_function(genome, bounds)
 
 
 def three_export(genome: Genome) -> str:

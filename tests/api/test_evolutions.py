@@ -80,6 +80,20 @@ def test_start_from_a_saved_perturbation(client):
     assert genome in [i["genome"] for i in response.get_json()["shown"]]
 
 
+def test_the_grid_shaders_skip_saturation_that_cannot_bite_and_exports_keep_it(client):
+    """The nine's three.js snippets run on the normalised model over the time loop, so
+    a product of bounded terms needs no clamp there; what leaves the app keeps it."""
+    genome = {"mode": "uniform", "trees": [["add", ["mul", "y", "t"], ["mul", ["mul", 1e6, ["mul", 1e6, "x"]], ["mul", 1e6, "z"]]]]}
+    saved = client.post("/api/perturbations", json={"name": "s", "genome": genome}).get_json()
+    shown = client.post("/api/evolutions", json={"params": {"seed": 1}, "seed_perturbation_id": saved["id"]}).get_json()
+    (cell,) = [i for i in shown["shown"] if i["genome"] == genome]
+    function = cell["glsl"][cell["glsl"].index("float sb_f0"):].split("\n")[0]
+    assert "(y * t)" in function and "(1000000.0 * (1000000.0 * x))" in function
+    assert function.count("sb_mul(") == 1  # 1e12 x times 1e6 z may reach 1e20: saturated
+    parsed = client.post("/api/expressions/parse", json={"text": "y * t"})  # no model, no loop: saturated
+    assert parsed.status_code == 200 and "sb_mul(y, t)" in parsed.get_json()["glsl"]
+
+
 @pytest.mark.parametrize("params", [
     {"population": 0}, {"population": -1}, {"population": 10**9}, {"population": "many"},
     {"mode": "sideways"}, {"crossover": 2}, {"mutation": -0.1}, {"fitness": "vibes"}, {"colour": "red"},

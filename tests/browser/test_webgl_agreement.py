@@ -154,13 +154,13 @@ HARNESS = """
 """
 
 
-def feedback_shader(genome: Genome) -> str:
+def feedback_shader(genome: Genome, bounds=None) -> str:
     return (
         "#version 300 es\nprecision highp float;\n"
         "in vec3 sb_p;\nin vec3 sb_n;\nin float sb_t;\n"
         "uniform float sb_amplitude_in;\nuniform float sb_max_displacement_in;\n"
         "out vec3 sb_out;\n"
-        f"{glsl.displacement_function(genome)}"
+        f"{glsl.displacement_function(genome, bounds)}"
         "void main() {\n"
         "  sb_out = sb_displacement(sb_p, sb_n, sb_t, sb_amplitude_in, sb_max_displacement_in);\n"
         "  gl_Position = vec4(0.0, 0.0, 0.0, 1.0);\n"
@@ -361,11 +361,12 @@ def gl_page(browser):
     assert not harmful, harmful
 
 
-def run_on_gpu(page, genomes: list[Genome]) -> list[list[np.ndarray]]:
-    """[genome][config] -> (n, 3) float32 displacements from WebGL."""
+def run_on_gpu(page, genomes: list[Genome], bounds=None) -> list[list[np.ndarray]]:
+    """[genome][config] -> (n, 3) float32 displacements from WebGL (``bounds``: the
+    grid's form, glsl.shared_expression)."""
     encoded = page.evaluate(
         "(args) => sbRun(args)",
-        {"sources": [feedback_shader(g) for g in genomes], "configs": [list(c) for c in CONFIGS]},
+        {"sources": [feedback_shader(g, bounds) for g in genomes], "configs": [list(c) for c in CONFIGS]},
     )
     n = len(POINTS.t)
     return [[np.frombuffer(base64.b64decode(e), dtype=np.float32).reshape(n, 3) for e in row] for row in encoded]
@@ -466,11 +467,23 @@ def test_protections_fire_on_exact_zeros(gl_page):
         np.testing.assert_array_equal(gpu[opposite], np.float32(amplitude * expected))
 
 
-def test_random_trees_agree(gl_page):
+# The points lie within these (|x|, |y|, |z| <= 10, t in [0, 10]), as the grid's
+# vertices and time loop lie within api/evolutions.grid_bounds.
+POINT_BOUNDS = {"x": 10.0, "y": 10.0, "z": 10.0, "t": 10.0}
+
+
+@pytest.mark.parametrize("bounds", [None, POINT_BOUNDS], ids=["saturated", "the grid's unsaturated form"])
+def test_random_trees_agree(gl_page, bounds):
     rng = random.Random(20240607)
     modes = sorted(MODES)
     genomes = [strategies.random_genome(rng, modes[i % 3], max_depth=6) for i in range(RANDOM_GENOMES)]
-    rows = run_on_gpu(gl_page, genomes)
+    if bounds is not None:
+        assert np.abs(POINTS.xyz).max() <= 10.0 and np.abs(POINTS.t).max() <= 10.0
+        trees = [feedback_shader(g, bounds) for g in genomes]
+        trees = [src[src.index("float sb_f0"):src.index("float sb_finite")] for src in trees]
+        unsaturated = sum("sb_pdiv(" in body or " * " in body for body in trees)
+        assert unsaturated >= len(genomes) // 4, unsaturated  # the form is exercised, not only emitted
+    rows = run_on_gpu(gl_page, genomes, bounds)
     failures, compared, excluded = [], 0, 0
     for genome, row in zip(genomes, rows):
         for (amplitude, max_displacement), gpu in zip(CONFIGS, row):

@@ -14,6 +14,7 @@ import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 
@@ -146,7 +147,7 @@ def test_the_validator_catches_a_broken_shader(glslang, tmp_path):
 # --- the three targets ---------------------------------------------------------------
 
 
-def three_harness(genome: Genome) -> str:
+def three_harness(genome: Genome, bounds=None) -> str:
     """What three.js builds from a material with our onBeforeCompile hook, reduced to
     the names the hook relies on (three's prefix declares position and normal;
     beginnormal_vertex and begin_vertex declare objectNormal and transformed)."""
@@ -157,7 +158,7 @@ uniform mat4 modelViewMatrix;
 uniform mat4 projectionMatrix;
 in vec3 position;
 in vec3 normal;
-{glsl.three_snippet(genome)}
+{glsl.three_snippet(genome, bounds)}
 void main() {{
   vec3 objectNormal = vec3(normal);
   vec3 transformed = vec3(position);
@@ -205,9 +206,14 @@ def godot_problems(shader: str) -> list[str]:
     return problems
 
 
+# The app's grid: products and quotients that cannot saturate on a normalised model
+# over the time loop written without saturation (api/evolutions.grid_bounds).
+GRID_BOUNDS = {"x": 10.0, "y": 10.0, "z": 10.0, "t": 20.0}
+
 TARGETS = {
     "standalone": glsl.standalone_vertex_shader,
     "three": three_harness,
+    "three, the grid's bounds": lambda genome: three_harness(genome, GRID_BOUNDS),
     "godot": lambda genome: godot_harness(glsl.godot_shader(genome)),
 }
 
@@ -347,3 +353,45 @@ def test_expressions_contain_only_table_text_variables_and_numbers(tree):
         assert match, f"unexpected text at {position}: {expression[position:position + 20]!r}"
         assert match.group(1) is None or match.group(1) in ALLOWED_WORDS
         position = match.end()
+
+
+def test_the_grid_drops_saturation_only_where_it_cannot_bite():
+    genome = validate_genome({"mode": "uniform", "trees": [parse("x * y / z + t * 1e6 * x * 1e6 * y * 1e6")]})
+    plain = glsl.three_snippet(genome)
+    bounded = glsl.three_snippet(genome, GRID_BOUNDS)
+    body = bounded[bounded.index("float sb_f0"):]
+    # x y and (x y) / z are bounded (10 x 10; 100 / 1e-6 at most): no saturation.
+    assert "(x * y)" in body and "sb_pdiv((x * y), z)" in body
+    # t 1e6 x 1e6 y 1e6 may reach 2e21: that product keeps its saturation.
+    assert body.count("sb_mul(") == 1
+    plain_body = plain[plain.index("float sb_f0"):]
+    assert "sb_pdiv" not in plain_body and plain_body.count("sb_mul(") == 6 and "sb_div(" in plain_body
+    assert glsl.operations(bounded) == glsl.operations(plain)  # the same operations, fewer clamps
+
+
+@settings(max_examples=200, deadline=None)
+@given(trees(6))
+def test_an_unsaturated_node_never_reaches_saturation_within_the_bounds(tree):
+    """Where the grid's code skips a clamp, the value anywhere within the bounds stays
+    far inside it: each such product or quotient evaluated by numpy at random points
+    and at the corners of the bounds."""
+    from shapebreeder.expr.numeric import SAFE_BOUND, Evaluator
+
+    rng = np.random.default_rng(7)
+    places = [
+        {name: rng.uniform(-bound, bound, 2000).astype(np.float32) for name, bound in GRID_BOUNDS.items()},
+        {name: np.array([-bound, bound, 0.0, 1e-7], dtype=np.float32) for name, bound in GRID_BOUNDS.items()},
+    ]
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        if not isinstance(node, list):
+            continue
+        stack.extend(node[1:])
+        text = glsl.shared_expression(node, GRID_BOUNDS)[1]
+        if node[0] not in ("mul", "div") or text.startswith(("sb_mul(", "sb_div(")):
+            continue
+        for variables in places:
+            with np.errstate(all="ignore"):
+                values = np.broadcast_to(Evaluator(variables, np.float32).evaluate(node), (len(variables["x"]),))
+            assert np.isfinite(values).all() and np.abs(values).max() <= SAFE_BOUND, glsl.expression(node)
