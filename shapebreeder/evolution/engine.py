@@ -149,7 +149,7 @@ class _Run:
             return members
         if self._tidy is None:
             self._tidy = Tidy(self.forest, self.strategy.digits, self._tidy_below, check_points(self.behaviours.samples),
-                              self._simplified_below, self.params.height_limit)  # fmt: skip
+                              self._simplified_below)  # fmt: skip
         out = []
         for k, member in enumerate(members):
             if changed is not None and not changed[k]:

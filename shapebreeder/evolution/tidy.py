@@ -23,7 +23,6 @@ import numpy as np
 
 from ..expr.primitives import PRIMITIVES
 from ..expr.simplify import Checker, Simplifier
-from ..expr.tree import MAX_DEPTH
 from .forest import CONSTANT, Forest
 from .operators import round_constant
 from .samples import Samples
@@ -46,22 +45,20 @@ class Tidy:
     """Tidied ids of one forest's trees, memoised per node."""
 
     def __init__(
-        self, forest: Forest, digits: int | None, tidy_below: int = 0, points=None, simplified_below: int | None = None,
-        max_height: int = MAX_DEPTH,
+        self, forest: Forest, digits: int | None, tidy_below: int = 0, points=None, simplified_below: int | None = None
     ):  # fmt: skip
         """Nodes with ids below ``tidy_below`` are taken as tidy already (the
         engine passes the size of the forest it was handed: what an earlier step
         stored was tidied then), so only new nodes are looked at; below
         ``simplified_below`` (default ``tidy_below``), as simplified already.
-        ``points`` (x, y, z, t arrays of one length) are where simplification is checked;
-        no simplified tree is taller than ``max_height`` (or than it was)."""
+        ``points`` (x, y, z, t arrays of one length) are where simplification is checked."""
         self.forest = forest
         self.digits = digits
         self.tidy_below = tidy_below
         self._done: dict[int, int] = {}
         self._rounded: dict[int, int] = {}
         below = tidy_below if simplified_below is None else simplified_below
-        self.simplifier = Simplifier(forest, Checker(forest, points), fixed_below=below, max_height=max_height)
+        self.simplifier = Simplifier(forest, Checker(forest, points), fixed_below=below)
 
     def member(self, member: tuple[int, ...]) -> tuple[int, ...]:
         return tuple(self.root(root) for root in member)

@@ -37,7 +37,7 @@ import numpy as np
 
 from . import numeric
 from .primitives import PRIMITIVES, PROTECTION_EPSILON, VARIABLES
-from .tree import MAX_CONSTANT, MAX_DEPTH, Genome, Tree
+from .tree import MAX_CONSTANT, Genome, Tree
 
 log = logging.getLogger(__name__)
 # The evaluator's functions: the table's, or faster ones that numeric checked give the same values.
@@ -205,22 +205,12 @@ class Simplifier:
     ``store`` has ``nodes``, ``sizes``, ``heights`` and ``node(key)`` (Dag, or the engine's
     Forest); ``checker`` checks each rewrite on its points."""
 
-    def __init__(
-        self, store, checker: Checker | None = None, fixed_below: int = 0, careful: bool = False,
-        max_height: int | None = MAX_DEPTH,
-    ):  # fmt: skip
+    def __init__(self, store, checker: Checker | None = None, fixed_below: int = 0, careful: bool = False):
         """Nodes with ids below ``fixed_below`` are taken as simplified already.
         Checked: every tree as a whole, and the argument of every floor and ceil
         bit for bit; ``careful``, every single rewrite (``root`` turns careful
-        for a tree whose whole disagrees).
-
-        A rewrite never has more nodes than what it replaces, but may be taller
-        (``z + y + (x + 0.05)`` is ``z + y + x + 0.05``, two parentheses fewer, and
-        a sum flattened into a sum can merge its constants) as long as the whole
-        tree stays within ``max_height``; past it, ``root`` simplifies the tree
-        again never taller.  ``max_height=None``: never taller anywhere."""
+        for a tree whose whole disagrees)."""
         self.careful = careful
-        self.max_height = max_height
         self.store = store
         self.checker = checker if checker is not None else Checker(store)
         self.fixed_below = fixed_below
@@ -235,13 +225,11 @@ class Simplifier:
         """The simplified id of ``ident``, checked as a whole; the original if
         the whole disagrees (logged)."""
         new = self._simplify(ident, False)
-        if self.max_height is not None and self.store.heights[new] > max(self.max_height, self.store.heights[ident]):
-            return Simplifier(self.store, self.checker, self.fixed_below, self.careful, max_height=None).root(ident)
         if new == ident or self.checker.agrees(ident, new, False):
             return new
         # Some rewrite disagrees: again, checking each one, rejecting (and
         # logging) those that disagree; the original if the whole still does.
-        careful = Simplifier(self.store, self.checker, self.fixed_below, careful=True, max_height=self.max_height)
+        careful = Simplifier(self.store, self.checker, self.fixed_below, careful=True)
         new = careful._simplify(ident, False)
         if new != ident and not self.checker.agrees(ident, new, False):
             self._reject("whole tree", ident, new)
@@ -282,9 +270,9 @@ class Simplifier:
             except _OutOfRange:
                 result = rebuilt
             if result != rebuilt:
-                # Never more nodes; taller only while the whole tree may be (root).
+                # Never more nodes, never taller (so never past the depth limit).
                 sizes, heights = self.store.sizes, self.store.heights
-                if sizes[result] > sizes[rebuilt] or (self.max_height is None and heights[result] > heights[rebuilt]):
+                if sizes[result] > sizes[rebuilt] or heights[result] > heights[rebuilt]:
                     result = rebuilt
                 elif self.careful and not self.checker.agrees(rebuilt, result, exact):
                     self._reject(name, rebuilt, result)

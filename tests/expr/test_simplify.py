@@ -13,8 +13,8 @@ from hypothesis import given, settings
 
 from shapebreeder.expr.numeric import Evaluator
 from shapebreeder.expr.parse import parse
-from shapebreeder.expr.simplify import Checker, Dag, Simplifier, shortest, simplify, simplify_genome
-from shapebreeder.expr.tree import MAX_DEPTH, Genome, depth, size, to_text
+from shapebreeder.expr.simplify import Dag, Simplifier, shortest, simplify, simplify_genome
+from shapebreeder.expr.tree import Genome, depth, size, to_text
 from strategies import trees
 
 
@@ -95,8 +95,7 @@ def fresh_points(count=400, seed=99) -> dict[str, np.ndarray]:
 @given(trees(5))
 def test_random_trees_keep_their_values_and_shrink(tree):
     simplified = simplify(tree)
-    # Taller only within the language's depth (a sum flattened into a sum).
-    assert size(simplified) <= size(tree) and depth(simplified) <= max(depth(tree), MAX_DEPTH)
+    assert size(simplified) <= size(tree) and depth(simplified) <= depth(tree)
     assert parse(to_text(simplified)) == simplified
     evaluator = Evaluator(fresh_points(), np.float32)
     before, after = evaluator.evaluate(tree), evaluator.evaluate(simplified)
@@ -111,13 +110,13 @@ def test_random_trees_keep_their_values_and_shrink(tree):
 @pytest.mark.parametrize(
     "text, simplified",
     [
-        # Shown after 20 picks (a session's screenshots): the sum collected, the
-        # constant last (taller than the tree, which is allowed: see below).
-        ("-1.29 * z + 3.86 + -16.9 * log(z)", "-1.29 * z - 16.9 * log(z) + 3.86"),
+        # Shown after 20 picks (last session's screenshots): the collected sum
+        # would be taller than the tree, so the sum stays, but its signs do not.
+        ("-1.29 * z + 3.86 + -16.9 * log(z)", "-1.29 * z + 3.86 - 16.9 * log(z)"),
         ("floor(x + -0.5 * y)", "floor(x - 0.5 * y)"),  # bit for bit, so under floor too
         ("floor(x - -y)", "floor(x + y)"),
         ("x + -0.0 / (y + 1)", "x + 0 / (y + 1)"),  # -0.0 is 0.0; 0 / small is 1, so it stays
-        ("sqrt((log(z) - (-0.786 - y)) * x)", "sqrt((log(z) + y + 0.786) * x)"),  # -c - y = -(c + y), then flattened
+        ("sqrt((log(z) - (-0.786 - y)) * x)", "sqrt((log(z) + (y + 0.786)) * x)"),  # -c - y = -(c + y), bit for bit
         ("cos(-0.5 - y)", "cos(y + 0.5)"),
         ("floor(log(y) - -0.19 * t * z)", "floor(log(y) + 0.19 * t * z)"),  # a product chain led by c < 0
         ("x + -0.8 / y", "x + -0.8 / y"),  # y small: -0.8 / y is 1, so no sign leaves the quotient
@@ -125,37 +124,6 @@ def test_random_trees_keep_their_values_and_shrink(tree):
 )
 def test_no_sum_adds_a_negative_term(text, simplified):
     assert to_text(simplify(parse(text))) == simplified
-
-
-@pytest.mark.parametrize(
-    "text, simplified",
-    [
-        # Seen after 20 picks: an additive step's term kept its parentheses, and
-        # its constant stayed apart from the pick's, because the flat sum is taller.
-        ("0.575 * z - 0.57 + 0.159 * sqrt(x + y) + (0.0839 * floor(y * x) + 0.0461)",
-         "0.575 * z + 0.159 * sqrt(x + y) + 0.0839 * floor(y * x) - 0.5239"),
-        ("z + y + (x + 0.0461)", "z + y + x + 0.0461"),
-        ("ceil(x) + (x + y)", "ceil(x) + x + y"),
-    ],
-)
-def test_a_sum_inside_a_sum_is_flattened(text, simplified):
-    assert to_text(simplify(parse(text))) == simplified
-
-
-def test_flattening_never_takes_a_tree_past_the_depth_limit():
-    # A sum of sums at the top of a chain of 15 sines: flat, it would be 18 deep.
-    chain = "x"
-    for _ in range(15):
-        chain = f"sin({chain})"
-    tree = parse(f"({chain} + y) + (z + t)")
-    assert depth(tree) == MAX_DEPTH
-    simplified = simplify(tree)
-    assert depth(simplified) <= MAX_DEPTH and parse(to_text(simplified)) == simplified
-    # Within a lower limit of its own (the engine's height_limit), the same.
-    dag = Dag()
-    low = Simplifier(dag, Checker(dag), max_height=2)
-    assert to_text(dag.tree(low.root(dag.add(parse("(x + y) + (z + t)"))))) == "x + y + (z + t)"
-    assert to_text(dag.tree(Simplifier(dag, Checker(dag)).root(dag.add(parse("(x + y) + (z + t)"))))) == "x + y + z + t"
 
 
 def _negative_operand(node) -> bool:
