@@ -14,7 +14,6 @@ variable names and formatted numbers: no user text ever enters shader code.
 from __future__ import annotations
 
 import re
-
 from typing import Mapping
 
 from . import numeric
@@ -60,9 +59,9 @@ def expression(tree: Tree) -> str:
 
 
 # Products and quotients whose saturation cannot bite (``bounds``, below): the same
-# values without the clamp, which on a software rasteriser (SwiftShader) cost a
-# seventh of a generation-30 frame (docs/evolution.md).  The quotient keeps its
-# protection.
+# values without the clamp, which a software rasteriser (SwiftShader) pays for on
+# every vertex (docs/design-notes.md: about a tenth of a generation-30 frame on the
+# rest pose's pixels).  The quotient keeps its protection.
 UNSATURATED_HELPERS = f"float sb_pdiv(float a, float b) {{ return abs(b) < {PROTECTION_EPSILON:.1e} ? 1.0 : a / b; }}\n"
 _UNSATURATED_GLSL = {"mul": "({} * {})", "div": "sb_pdiv({}, {})"}
 
