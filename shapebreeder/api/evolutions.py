@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from datetime import timezone
 
-import numpy as np
 from flask import Blueprint
 
 from .. import evolution as engine
@@ -56,31 +55,20 @@ def individual_json(ind) -> dict:
     return {"id": ind.id, "genome": ind.genome.to_json()}
 
 
-# The front end plays t over [-10, 10] (web/src/rendering/clock.ts) on the model
-# normalised to a largest extent of 10 (meshes.NORMALISED_EXTENT): the grid's
-# shaders run within these, and twice these bound them (glsl.shared_expression).
-GRID_TIME = 10.0
-
-
-def grid_bounds(mesh) -> dict[str, float]:
-    """Upper bounds of |x|, |y|, |z|, |t| where the grid's shaders run, with a margin of 2."""
-    vertices = np.abs(np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3))
-    reach = vertices.max(axis=0) if len(vertices) else np.zeros(3)
-    least = NORMALISED_EXTENT  # whatever frame the mesh is in, the grid's is at most half of this
-    return {**{axis: max(2.0 * float(r), least) for axis, r in zip("xyz", reach)}, "t": 2.0 * GRID_TIME}
+# Where the grid's shaders run: the front end normalises every model to a largest
+# extent of 10, centred (|x|, |y|, |z| <= 5; web/src/rendering/models.ts), and plays t
+# over [-10, 10] (clock.ts). Twice those bound them (glsl.shared_expression).
+GRID_BOUNDS = {"x": NORMALISED_EXTENT, "y": NORMALISED_EXTENT, "z": NORMALISED_EXTENT, "t": 20.0}
 
 
 def individuals_out(raws: list[dict], model_id: str | None, params: dict) -> list[IndividualOut]:
     # Simplified (exactly: the same shape), so a genome stored before the engine
     # simplified is shown short too.
     genomes = [simplify_genome(validate_genome(raw["genome"])) for raw in raws]
-    mesh = _mesh_for(model_id)
-    boxes = displaced_boxes(genomes, mesh, float(params.get("max_displacement", 5.0)))
-    # The grid's shaders know where they run: products that cannot saturate there skip it.
-    bounds = grid_bounds(mesh)
+    boxes = displaced_boxes(genomes, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
     return [
         IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
-                      glsl=glsl.three_snippet(genome, bounds),
+                      glsl=glsl.three_snippet(genome, GRID_BOUNDS),
                       extent=None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1])))
         for raw, genome, box in zip(raws, genomes, boxes)
     ]

@@ -119,18 +119,21 @@ def shared_expression(tree: Tree, bounds: Mapping[str, float] | None = None) -> 
     root = out[0]
     texts: list[str] = []
     locals_: list[tuple[str, str]] = []
-    limits: list[float] = []  # each node's bound of |value| (inf without bounds)
+    limits: list[float] = []  # each node's bound of |value|, with bounds only
     for ident, key in enumerate(keys):
         if key[0] == "var":
             texts.append(key[1])
-            limits.append(float(bounds[key[1]]) if bounds is not None else float("inf"))
+            if bounds is not None:
+                limits.append(float(bounds[key[1]]))
         elif key[0] == "const":
             texts.append(literal(key[1]))
-            limits.append(abs(key[1]))
+            if bounds is not None:
+                limits.append(abs(key[1]))
         else:
-            limit = numeric.bound(key[0], [limits[child] for child in key[1:]])
-            limits.append(limit)
-            form = _UNSATURATED_GLSL.get(key[0]) if bounds is not None and limit <= numeric.SAFE_BOUND else None
+            form = None
+            if bounds is not None:
+                limits.append(numeric.bound(key[0], [limits[child] for child in key[1:]]))
+                form = _UNSATURATED_GLSL.get(key[0]) if limits[-1] <= numeric.SAFE_BOUND else None
             text = (form or PRIMITIVES[key[0]].glsl).format(*(texts[child] for child in key[1:]))
             if uses[ident] > 1 and ident != root:
                 local = f"s{len(locals_)}"

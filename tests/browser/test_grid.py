@@ -151,6 +151,7 @@ def save_screenshot(page, tmp_path: Path) -> Path:
 def first_cell_as(text: str):
     """A route handler for the new evolution's POST: its first cell becomes ``text``
     (a uniform displacement), as the server would send it, framed as the rest pose."""
+    from shapebreeder.api.evolutions import GRID_BOUNDS
     from shapebreeder.expr import glsl, validate_genome
     from shapebreeder.expr.parse import parse
     from shapebreeder.expr.tree import genome_text
@@ -162,7 +163,7 @@ def first_cell_as(text: str):
             return route.continue_()
         response = route.fetch()
         body = response.json()
-        body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome), extent=None)
+        body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome, GRID_BOUNDS), extent=None)
         route.fulfill(response=response, body=json.dumps(body))
 
     return handler

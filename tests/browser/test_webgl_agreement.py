@@ -468,7 +468,7 @@ def test_protections_fire_on_exact_zeros(gl_page):
 
 
 # The points lie within these (|x|, |y|, |z| <= 10, t in [0, 10]), as the grid's
-# vertices and time loop lie within api/evolutions.grid_bounds.
+# vertices and time loop lie within api/evolutions.GRID_BOUNDS.
 POINT_BOUNDS = {"x": 10.0, "y": 10.0, "z": 10.0, "t": 10.0}
 
 

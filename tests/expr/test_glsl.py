@@ -207,7 +207,7 @@ def godot_problems(shader: str) -> list[str]:
 
 
 # The app's grid: products and quotients that cannot saturate on a normalised model
-# over the time loop written without saturation (api/evolutions.grid_bounds).
+# over the time loop written without saturation (api/evolutions.GRID_BOUNDS).
 GRID_BOUNDS = {"x": 10.0, "y": 10.0, "z": 10.0, "t": 20.0}
 
 TARGETS = {
