@@ -190,6 +190,7 @@ def trivial_nine(route) -> None:
     def change(i: int, individual: dict) -> None:
         individual["glsl"], count = SB_F0.subn(rf"\g<1> return 0.3 * sin(y + t) + {i + 1}.0e-6; }}", individual["glsl"])
         assert count == 1, individual["glsl"]
+        individual["split"] = None  # (a)'s displacement has no time-free part
 
     answer_changed(route, change)
 
@@ -201,8 +202,10 @@ def still_nine(route) -> None:
     extents), so both generations draw the same pixels."""
 
     def change(_: int, individual: dict) -> None:
-        assert individual["glsl"].count(SCALED) == 1, individual["glsl"]
-        individual["glsl"] = "uniform float sbZero;\n" + individual["glsl"].replace(SCALED, "vec3 d = sbZero * sb_amplitude * ")
+        for form in (individual, individual.get("split") or {}):  # the split is what the grid draws
+            if "glsl" in form:
+                assert form["glsl"].count(SCALED) == 1, form["glsl"]
+                form["glsl"] = "uniform float sbZero;\n" + form["glsl"].replace(SCALED, "vec3 d = sbZero * sb_amplitude * ")
         individual["extent"] = None
 
     answer_changed(route, change)

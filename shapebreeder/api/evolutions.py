@@ -30,6 +30,7 @@ from .schemas import (
     GenerationOut,
     IndividualOut,
     SeedIn,
+    SplitOut,
     StepIn,
 )
 
@@ -66,11 +67,13 @@ def individuals_out(raws: list[dict], model_id: str | None, params: dict) -> lis
     # simplified is shown short too.
     genomes = [simplify_genome(validate_genome(raw["genome"])) for raw in raws]
     boxes = displaced_boxes(genomes, _mesh_for(model_id), float(params.get("max_displacement", 5.0)))
+    splits = [glsl.split(genome, GRID_BOUNDS) for genome in genomes]
     return [
         IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
                       glsl=glsl.three_snippet(genome, GRID_BOUNDS),
+                      split=None if cut is None else SplitOut(prepass=cut.prepass, glsl=cut.snippet),
                       extent=None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1])))
-        for raw, genome, box in zip(raws, genomes, boxes)
+        for raw, genome, box, cut in zip(raws, genomes, boxes, splits)
     ]
 
 

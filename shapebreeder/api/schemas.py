@@ -158,11 +158,23 @@ class ExtentOut(BaseModel):
     high: tuple[float, float, float]
 
 
+class SplitOut(BaseModel):
+    """The grid's form of ``glsl`` split at time (expr/glsl.split)."""
+
+    prepass: str = Field(description=(
+        "a GLSL ES 3.00 vertex shader that computes the displacement's time-free parts "
+        "once per vertex from `in vec3 position` into `out vec4 sbStatic` (transform feedback)"))
+    glsl: str = Field(description="the declarations of `glsl`, reading those parts from `in vec4 sbStatic`")
+
+
 class IndividualOut(BaseModel):
     id: str
     genome: GenomeOut
     text: str
     glsl: str
+    split: SplitOut | None = Field(None, description=(
+        "the same displacement with what does not change with time computed once per vertex; "
+        "null when every operation depends on time"))
     extent: ExtentOut | None = Field(None, description=(
         "a box holding the displaced model over the whole loop (t in [-10, 10], amplitude 1): "
         "per time the 1st to 99th percentile of 500 of its vertices on each axis, joined over "

@@ -14,6 +14,7 @@ variable names and formatted numbers: no user text ever enters shader code.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Mapping
 
 from . import numeric
@@ -66,33 +67,24 @@ UNSATURATED_HELPERS = f"float sb_pdiv(float a, float b) {{ return abs(b) < {PROT
 _UNSATURATED_GLSL = {"mul": "({} * {})", "div": "sb_pdiv({}, {})"}
 
 
-def tree_function(name: str, tree: Tree, bounds: Mapping[str, float] | None = None) -> str:
+def tree_function(name: str, tree: Tree, bounds: Mapping[str, float] | None = None,
+                  given: Mapping[str, Tree] | None = None) -> str:
     """``float name(float x, float y, float z, float t)`` computing ``tree``, each
     repeated subtree once: a subtree used in more than one place becomes a local
     ``float sN = ...;`` (hash-consed on its structure), so the GPU does not
-    compute it again.  Without repeats the body is one ``return``.  ``bounds``:
-    see ``shared_expression``."""
+    compute it again.  Without repeats the body is one ``return``.  ``bounds`` and
+    ``given``: see ``shared_expression``."""
     signature = f"float {name}(float x, float y, float z, float t)"
-    locals_, result = shared_expression(tree, bounds)
+    locals_, result = shared_expression(tree, bounds, given)
     if not locals_:
         return f"{signature} {{ return {result}; }}"
     body = "".join(f"  float {local} = {text};\n" for local, text in locals_)
     return f"{signature} {{\n{body}  return {result};\n}}"
 
 
-def shared_expression(tree: Tree, bounds: Mapping[str, float] | None = None) -> tuple[list[tuple[str, str]], str]:
-    """(locals as (name, GLSL) in evaluation order, the final GLSL expression):
-    every operation node used more than once in the tree's DAG gets a local.
-
-    ``bounds``: an upper bound of |x|, |y|, |z| and |t| wherever the code will run
-    (the model's vertices, the front end's time loop).  Each node then carries a
-    bound (numeric.bound, as the engine's evaluator does), and a product or
-    quotient bounded within numeric.SAFE_BOUND is written without its saturation,
-    which cannot change its value there (UNSATURATED_HELPERS)."""
-    # Hash-cons the tree: each distinct subtree one id, children before parents.
-    ids: dict[tuple, int] = {}
-    keys: list[tuple] = []
-    uses: list[int] = []
+def _hash_cons(tree: Tree, ids: dict[tuple, int], keys: list[tuple], insert: bool = True) -> int | None:
+    """The id of ``tree`` in the structure table (ids, keys), children before
+    parents; with ``insert`` False, None when some node of it is not there."""
     out: list[int] = []
     stack: list[tuple[Tree, bool]] = [(tree, False)]
     while stack:
@@ -109,31 +101,70 @@ def shared_expression(tree: Tree, bounds: Mapping[str, float] | None = None) -> 
             key = ("var", node) if isinstance(node, str) else ("const", float(node))
         ident = ids.get(key)
         if ident is None:
+            if not insert:
+                return None
             ident = ids[key] = len(keys)
             keys.append(key)
-            uses.append(0)
-            if key[0] not in ("var", "const"):
-                for child in key[1:]:
-                    uses[child] += 1
         out.append(ident)
-    root = out[0]
+    return out[0]
+
+
+def shared_expression(tree: Tree, bounds: Mapping[str, float] | None = None,
+                      given: Mapping[str, Tree] | None = None) -> tuple[list[tuple[str, str]], str]:
+    """(locals as (name, GLSL) in evaluation order, the final GLSL expression):
+    every operation node used more than once in the tree's DAG gets a local.
+
+    ``bounds``: an upper bound of |x|, |y|, |z| and |t| wherever the code will run
+    (the model's vertices, the front end's time loop).  Each node then carries a
+    bound (numeric.bound, as the engine's evaluator does), and a product or
+    quotient bounded within numeric.SAFE_BOUND is written without its saturation,
+    which cannot change its value there (UNSATURATED_HELPERS).
+
+    ``given``: GLSL names of values computed elsewhere (``split``), each with the
+    subtree it holds; wherever that subtree occurs it is read from the name, and
+    what lies under it is not written."""
+    ids: dict[tuple, int] = {}
+    keys: list[tuple] = []
+    root = _hash_cons(tree, ids, keys)
+    names: dict[int, str] = {}
+    for name, subtree in (given or {}).items():
+        ident = _hash_cons(subtree, ids, keys, insert=False)
+        if ident is not None:
+            names[ident] = name
+    # Uses count only what is written: nothing under a given node.
+    uses = [0] * len(keys)
+    written = [False] * len(keys)
+    written[root] = True
+    for ident in range(len(keys) - 1, -1, -1):  # parents after children: walk down
+        key = keys[ident]
+        if not written[ident] or ident in names or key[0] in ("var", "const"):
+            continue
+        for child in key[1:]:
+            uses[child] += 1
+            written[child] = True
     texts: list[str] = []
     locals_: list[tuple[str, str]] = []
     limits: list[float] = []  # each node's bound of |value|, with bounds only
     for ident, key in enumerate(keys):
-        if key[0] == "var":
-            texts.append(key[1])
-            if bounds is not None:
+        if bounds is not None:
+            if key[0] == "var":
                 limits.append(float(bounds[key[1]]))
+            elif key[0] == "const":
+                limits.append(abs(key[1]))
+            else:
+                limits.append(numeric.bound(key[0], [limits[child] for child in key[1:]]))
+        if not written[ident]:
+            texts.append("")
+        elif ident in names:
+            texts.append(names[ident])
+        elif key[0] == "var":
+            texts.append(key[1])
         elif key[0] == "const":
             texts.append(literal(key[1]))
-            if bounds is not None:
-                limits.append(abs(key[1]))
         else:
             form = None
-            if bounds is not None:
-                limits.append(numeric.bound(key[0], [limits[child] for child in key[1:]]))
-                form = _UNSATURATED_GLSL.get(key[0]) if limits[-1] <= numeric.SAFE_BOUND else None
+            if bounds is not None and limits[ident] <= numeric.SAFE_BOUND:
+                form = _UNSATURATED_GLSL.get(key[0])
             text = (form or PRIMITIVES[key[0]].glsl).format(*(texts[child] for child in key[1:]))
             if uses[ident] > 1 and ident != root:
                 local = f"s{len(locals_)}"
@@ -195,6 +226,110 @@ def three_snippet(genome: Genome, bounds: Mapping[str, float] | None = None) -> 
     within them: the app's grid, on its model and time loop, not an export."""
     uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
     return uniforms + displacement_function(genome, bounds)
+
+
+# --- the grid's split: what does not move with time, once per vertex ------------------
+#
+# Most of a bred tree does not depend on t (80-90 % of the operations of the nine
+# after 30 picks): e.g. sin(x * floor(y)) * cos(t).  The grid computes those parts
+# once per vertex and nine, in a transform-feedback pass over the model's positions
+# (web/src/rendering/prepass.ts), and its per-frame shader reads them from one vec4
+# attribute instead of computing them again for every vertex of every frame.
+
+STATIC_ATTRIBUTE = "sbStatic"
+STATIC_CAPACITY = 4  # one vec4 attribute; the nine after 30 picks rarely have more than 2
+
+
+@dataclass(frozen=True)
+class Split:
+    """A genome's grid shaders split at time.  ``terms``: the time-free subtrees, the
+    components of STATIC_ATTRIBUTE in order; ``static_functions``: one
+    ``float sb_sK(float x, float y, float z, float t)`` per term; ``frame_functions``:
+    the genome's ``sb_fN``, reading the terms from STATIC_ATTRIBUTE (both without the
+    helpers, GLSL_HELPERS and UNSATURATED_HELPERS)."""
+
+    genome: Genome
+    terms: tuple[Tree, ...]
+    static_functions: str
+    frame_functions: str
+
+    @property
+    def prepass(self) -> str:
+        """A GLSL ES 3.00 vertex shader computing the terms from ``in vec3 position``
+        into ``out vec4`` STATIC_ATTRIBUTE, for transform feedback."""
+        return (
+            "#version 300 es\n"
+            "// shapebreeder: the time-free parts of a displacement, once per vertex (transform feedback).\n"
+            "precision highp float;\n"
+            "in vec3 position;\n"
+            f"out vec4 {STATIC_ATTRIBUTE};\n"
+            f"{SPLIT_HELPERS}{self.static_functions}\n"
+            "void main() {\n"
+            f"  {STATIC_ATTRIBUTE} = {self.static_vector('position')};\n"
+            "  gl_Position = vec4(0.0, 0.0, 0.0, 1.0);\n"
+            "  gl_PointSize = 1.0;\n"
+            "}\n"
+        )
+
+    def static_vector(self, point: str) -> str:
+        """The GLSL vec4 of the terms at the vec3 ``point`` (unused components 0)."""
+        calls = [f"sb_s{k}({point}.x, {point}.y, {point}.z, 0.0)" for k in range(len(self.terms))]
+        return f"vec4({', '.join(calls + ['0.0'] * (4 - len(calls)))})"
+
+    @property
+    def snippet(self) -> str:
+        """three_snippet's declarations, reading the terms from ``in vec4`` STATIC_ATTRIBUTE."""
+        uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
+        return (f"{uniforms}in vec4 {STATIC_ATTRIBUTE};\n{SPLIT_HELPERS}{self.frame_functions}\n"
+                f"{displacement_body(self.genome)}\n")
+
+
+SPLIT_HELPERS = GLSL_HELPERS + UNSATURATED_HELPERS
+
+
+def static_terms(genome: Genome, capacity: int = STATIC_CAPACITY) -> list[Tree]:
+    """The largest time-free operation subtrees of ``genome`` that are not inside a
+    larger one (each distinct once), at most ``capacity``, largest first."""
+    found: dict[str, tuple[int, int, Tree]] = {}  # text -> (-size, first seen, subtree)
+    for tree in genome.trees:
+        # Post-order: (timed, size) of each node, children before parents.
+        facts: list[tuple[bool, int]] = []
+        stack: list[tuple[Tree, bool]] = [(tree, False)]
+        while stack:
+            node, visited = stack.pop()
+            if isinstance(node, list) and not visited:
+                stack.append((node, True))
+                stack.extend((child, False) for child in reversed(node[1:]))
+                continue
+            if not isinstance(node, list):
+                facts.append((node == "t", 0))
+                continue
+            arity = len(node) - 1
+            children = facts[-arity:]
+            del facts[-arity:]
+            timed = any(child[0] for child in children)
+            if timed:
+                for (child_timed, size), child in zip(children, node[1:]):
+                    if not child_timed and isinstance(child, list):
+                        found.setdefault(expression(child), (-size, len(found), child))
+            facts.append((timed, 1 + sum(child[1] for child in children)))
+        if not facts[0][0] and isinstance(tree, list):
+            found.setdefault(expression(tree), (-facts[0][1], len(found), tree))
+    return [entry[2] for entry in sorted(found.values(), key=lambda entry: entry[:2])[:capacity]]
+
+
+def split(genome: Genome, bounds: Mapping[str, float]) -> Split | None:
+    """The grid's split of ``genome`` (see STATIC_ATTRIBUTE), or None when every
+    operation depends on time.  ``bounds`` as for three_snippet: the grid's."""
+    terms = static_terms(genome)
+    if not terms:
+        return None
+    given = {f"{STATIC_ATTRIBUTE}.{'xyzw'[k]}": term for k, term in enumerate(terms)}
+    return Split(
+        genome, tuple(terms),
+        "\n".join(tree_function(f"sb_s{k}", term, bounds) for k, term in enumerate(terms)),
+        "\n".join(tree_function(f"sb_f{k}", tree, bounds, given) for k, tree in enumerate(genome.trees)),
+    )  # fmt: skip
 
 
 def three_export(genome: Genome) -> str:

@@ -402,7 +402,11 @@ def test_a_shader_that_fails_to_compile_is_reported_in_its_cell(watched: Watched
     page = start(watched, live_server)
 
     def break_cell_six(body) -> None:
-        body["shown"][5]["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
+        # Both forms: the grid draws the whole when its split fails (glsl.split).
+        cell = body["shown"][5]
+        for form in (cell, cell.get("split") or {}):
+            if "glsl" in form:
+                form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
 
     alter_step_response(page, break_cell_six)
     page.keyboard.press("1")
@@ -427,8 +431,11 @@ def test_a_shape_that_collapses_to_nothing_says_so_in_its_cell(watched: Watched,
 
     def collapse_cell_three(body) -> None:
         # Every vertex moved onto the origin: nothing left to draw.
-        body["shown"][2]["glsl"], count = re.subn(r"vec3 d = .*?;\n", "vec3 d = -p;\n", body["shown"][2]["glsl"], count=1)
-        assert count == 1
+        cell = body["shown"][2]
+        for form in (cell, cell.get("split") or {}):
+            if "glsl" in form:
+                form["glsl"], count = re.subn(r"vec3 d = .*?;\n", "vec3 d = -p;\n", form["glsl"], count=1)
+                assert count == 1
 
     alter_step_response(page, collapse_cell_three)
     page.keyboard.press("1")
@@ -624,7 +631,8 @@ def test_fifty_generations_keep_programs_and_geometries_bounded(watched: Watched
         wait_idle(page, generation)
         if generation % 10 == 0:
             counts.append(page.evaluate("window.__shapebreeder.info()"))
-    assert all(c["geometries"] == 1 for c in counts), counts
+    # The model's geometry and at most one copy per cell (its time-free attribute), sharing one model's buffers.
+    assert all(c["geometries"] <= 10 and c["models"] == 1 for c in counts), counts
     assert all(c["programs"] <= 9 for c in counts), counts
     shown = {i["id"] for i in state(page)["shown"]}
     assert len(shown) == 9

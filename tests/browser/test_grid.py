@@ -163,7 +163,9 @@ def first_cell_as(text: str):
             return route.continue_()
         response = route.fetch()
         body = response.json()
-        body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome, GRID_BOUNDS), extent=None)
+        cut = glsl.split(genome, GRID_BOUNDS)
+        body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome, GRID_BOUNDS),
+                                split=None if cut is None else {"prepass": cut.prepass, "glsl": cut.snippet}, extent=None)
         route.fulfill(response=response, body=json.dumps(body))
 
     return handler
@@ -204,8 +206,12 @@ def test_nine_distinct_lit_cells_sharing_one_geometry(watched: Watched, live_ser
     assert captions == [individual["text"] for individual in evolution["shown"]]
 
     info = page.evaluate("window.__shapebreeder.info()")
-    assert info["geometries"] == 1
-    assert info["programs"] == len({individual["glsl"] for individual in evolution["shown"]})
+    assert info["models"] == 1  # a cell's copy of the geometry adds only its time-free attribute
+    split = [individual["split"] for individual in evolution["shown"] if individual["split"] is not None]
+    # One copy per split cell, and the model's own while some cell (or the history strip) draws it.
+    assert info["split"] == len(split) and len(split) <= info["geometries"] <= 1 + len(split)
+    drawn = {(individual["split"] or individual)["glsl"] for individual in evolution["shown"]}
+    assert info["programs"] == len(drawn)
     assert page.locator(".cell-error:visible").count() == 0
     assert watched.page_errors == []
     assert watched.console_errors == []
@@ -291,7 +297,10 @@ def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_ser
             return route.continue_()
         response = route.fetch()
         body = response.json()
-        body["shown"][4]["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
+        cell = body["shown"][4]
+        for form in (cell, cell.get("split") or {}):  # both: the grid draws the whole when the split fails
+            if "glsl" in form:
+                form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
         route.fulfill(response=response, body=json.dumps(body))
 
     page.route("**/api/evolutions", break_cell_five)
@@ -331,3 +340,56 @@ def test_grid_follows_the_window_size(watched: Watched, live_server):
     fractions = [drawn_fraction(crop, frame["background"]) for crop in frame["cells"]]
     assert all(f > MIN_DRAWN_FRACTION for f in fractions), fractions
     assert watched.page_errors == []
+
+
+def _api(base_url: str, method: str, path: str, body: dict | None = None) -> dict:
+    import urllib.request
+
+    request = urllib.request.Request(base_url + path, method=method, data=None if body is None else json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})  # fmt: skip
+    with urllib.request.urlopen(request, timeout=120) as response:
+        return json.load(response)
+
+
+def test_cells_split_at_time_draw_what_whole_shaders_draw(browser, live_server):
+    """The grid computes a cell's time-free parts once per nine (glsl.split, a
+    transform-feedback prepass: rendering/prepass.ts) and reads them per frame: the
+    same frames, at several times, as a page given only the whole shaders."""
+    evolution_id = _api(live_server, "POST", "/api/evolutions", {"params": {"seed": 20261222}})["id"]
+    for _ in range(8):  # bred a little: the nine grow time-free parts
+        shown = _api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+        _api(live_server, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [shown[0]["id"]], "generations": 1})
+    shown = _api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+    assert sum(individual["split"] is not None for individual in shown) >= 5
+
+    def whole_only(route) -> None:
+        if route.request.method != "GET":
+            return route.continue_()
+        response = route.fetch()
+        body = response.json()
+        for individual in body["shown"]:
+            individual["split"] = None
+        route.fulfill(response=response, body=json.dumps(body))
+
+    pages = []
+    for strip in (False, True):
+        context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+        watched = watch(context)
+        if strip:
+            watched.page.route(f"**/api/evolutions/{evolution_id}", whole_only)
+        open_grid(watched, live_server, f"#/evolution/{evolution_id}")
+        pages.append((context, watched))
+    (_, split), (_, whole) = pages
+    assert split.page.evaluate("window.__shapebreeder.info()")["split"] == sum(i["split"] is not None for i in shown)
+    assert whole.page.evaluate("window.__shapebreeder.info()")["split"] == 0
+    for t in (0.0, 1.7, 6.3):
+        frames = []
+        for watched in (split, whole):
+            watched.page.evaluate(f"window.__shapebreeder.setTime({t})")
+            frames.append(read_canvas(watched.page))
+        for i, (a, b) in enumerate(zip(frames[0]["cells"], frames[1]["cells"])):
+            assert drawn_fraction(a, frames[0]["background"]) > MIN_DRAWN_FRACTION, f"cell {i + 1} at t = {t} is blank"
+            assert differing_fraction(a, b) < 0.0005, f"cell {i + 1} at t = {t}: the split draws another shape"
+    for context, watched in pages:
+        assert watched.page_errors == [] and watched.console_errors == []
+        context.close()

@@ -154,14 +154,24 @@ HARNESS = """
 """
 
 
-def feedback_shader(genome: Genome, bounds=None) -> str:
+def feedback_shader(genome: Genome, bounds=None, split: bool = False) -> str:
+    """``split``: the grid's split form (glsl.split; bounds required), its time-free
+    parts computed first into the global it reads them from, as the prepass does."""
+    cut = glsl.split(genome, bounds) if split else None
+    if cut is None:
+        functions, first = glsl.displacement_function(genome, bounds), ""
+    else:
+        functions = (f"vec4 {glsl.STATIC_ATTRIBUTE};\n{glsl.SPLIT_HELPERS}{cut.static_functions}\n"
+                     f"{cut.frame_functions}\n{glsl.displacement_body(genome)}\n")
+        first = f"  {glsl.STATIC_ATTRIBUTE} = {cut.static_vector('sb_p')};\n"
     return (
         "#version 300 es\nprecision highp float;\n"
         "in vec3 sb_p;\nin vec3 sb_n;\nin float sb_t;\n"
         "uniform float sb_amplitude_in;\nuniform float sb_max_displacement_in;\n"
         "out vec3 sb_out;\n"
-        f"{glsl.displacement_function(genome, bounds)}"
+        f"{functions}"
         "void main() {\n"
+        f"{first}"
         "  sb_out = sb_displacement(sb_p, sb_n, sb_t, sb_amplitude_in, sb_max_displacement_in);\n"
         "  gl_Position = vec4(0.0, 0.0, 0.0, 1.0);\n"
         "  gl_PointSize = 1.0;\n"
@@ -361,12 +371,12 @@ def gl_page(browser):
     assert not harmful, harmful
 
 
-def run_on_gpu(page, genomes: list[Genome], bounds=None) -> list[list[np.ndarray]]:
+def run_on_gpu(page, genomes: list[Genome], bounds=None, split: bool = False) -> list[list[np.ndarray]]:
     """[genome][config] -> (n, 3) float32 displacements from WebGL (``bounds``: the
-    grid's form, glsl.shared_expression)."""
+    grid's form, glsl.shared_expression; ``split``: see feedback_shader)."""
     encoded = page.evaluate(
         "(args) => sbRun(args)",
-        {"sources": [feedback_shader(g, bounds) for g in genomes], "configs": [list(c) for c in CONFIGS]},
+        {"sources": [feedback_shader(g, bounds, split) for g in genomes], "configs": [list(c) for c in CONFIGS]},
     )
     n = len(POINTS.t)
     return [[np.frombuffer(base64.b64decode(e), dtype=np.float32).reshape(n, 3) for e in row] for row in encoded]
@@ -472,18 +482,24 @@ def test_protections_fire_on_exact_zeros(gl_page):
 POINT_BOUNDS = {"x": 10.0, "y": 10.0, "z": 10.0, "t": 10.0}
 
 
-@pytest.mark.parametrize("bounds", [None, POINT_BOUNDS], ids=["saturated", "the grid's unsaturated form"])
-def test_random_trees_agree(gl_page, bounds):
+@pytest.mark.parametrize(("bounds", "split"), [(None, False), (POINT_BOUNDS, False), (POINT_BOUNDS, True)],
+                         ids=["saturated", "the grid's unsaturated form", "the grid's split at time"])
+def test_random_trees_agree(gl_page, bounds, split):
     rng = random.Random(20240607)
     modes = sorted(MODES)
     genomes = [strategies.random_genome(rng, modes[i % 3], max_depth=6) for i in range(RANDOM_GENOMES)]
+    if split:
+        cuts = [glsl.split(g, bounds) for g in genomes]
+        # The form is exercised: most trees have time-free parts, some all four.
+        assert sum(cut is not None for cut in cuts) >= len(genomes) // 2
+        assert any(cut is not None and len(cut.terms) == glsl.STATIC_CAPACITY for cut in cuts)
     if bounds is not None:
         assert np.abs(POINTS.xyz).max() <= 10.0 and np.abs(POINTS.t).max() <= 10.0
         trees = [feedback_shader(g, bounds) for g in genomes]
         trees = [src[src.index("float sb_f0"):src.index("float sb_finite")] for src in trees]
         unsaturated = sum("sb_pdiv(" in body or " * " in body for body in trees)
         assert unsaturated >= len(genomes) // 4, unsaturated  # the form is exercised, not only emitted
-    rows = run_on_gpu(gl_page, genomes, bounds)
+    rows = run_on_gpu(gl_page, genomes, bounds, split)
     failures, compared, excluded = [], 0, 0
     for genome, row in zip(genomes, rows):
         for (amplitude, max_displacement), gpu in zip(CONFIGS, row):

@@ -147,7 +147,7 @@ def test_the_validator_catches_a_broken_shader(glslang, tmp_path):
 # --- the three targets ---------------------------------------------------------------
 
 
-def three_harness(genome: Genome, bounds=None) -> str:
+def three_harness(genome: Genome, bounds=None, snippet: str | None = None) -> str:
     """What three.js builds from a material with our onBeforeCompile hook, reduced to
     the names the hook relies on (three's prefix declares position and normal;
     beginnormal_vertex and begin_vertex declare objectNormal and transformed)."""
@@ -158,7 +158,7 @@ uniform mat4 modelViewMatrix;
 uniform mat4 projectionMatrix;
 in vec3 position;
 in vec3 normal;
-{glsl.three_snippet(genome, bounds)}
+{snippet or glsl.three_snippet(genome, bounds)}
 void main() {{
   vec3 objectNormal = vec3(normal);
   vec3 transformed = vec3(position);
@@ -215,7 +215,16 @@ TARGETS = {
     "three": three_harness,
     "three, the grid's bounds": lambda genome: three_harness(genome, GRID_BOUNDS),
     "godot": lambda genome: godot_harness(glsl.godot_shader(genome)),
+    # The grid's split (glsl.split): its per-frame snippet in three, and its prepass.
+    "three, the grid's split": lambda genome: three_harness(genome, GRID_BOUNDS, split_of(genome).snippet),
+    "the grid's prepass": lambda genome: split_of(genome).prepass,
 }
+
+
+def split_of(genome: Genome) -> glsl.Split:
+    cut = glsl.split(genome, GRID_BOUNDS)
+    # A genome whose every operation depends on time has no split: compile its time-free twin.
+    return cut or glsl.split(validate_genome({"mode": "uniform", "trees": [parse("sin(x) * y")]}), GRID_BOUNDS)
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -395,3 +404,53 @@ def test_an_unsaturated_node_never_reaches_saturation_within_the_bounds(tree):
             with np.errstate(all="ignore"):
                 values = np.broadcast_to(Evaluator(variables, np.float32).evaluate(node), (len(variables["x"]),))
             assert np.isfinite(values).all() and np.abs(values).max() <= SAFE_BOUND, glsl.expression(node)
+
+
+# --- the grid's split at time --------------------------------------------------------
+
+
+def test_the_split_reads_each_time_free_part_from_the_attribute():
+    genome = validate_genome({"mode": "uniform", "trees": [parse("sin(x * y) * cos(t) + floor(z)")]})
+    cut = glsl.split(genome, GRID_BOUNDS)
+    assert [glsl.expression(term) for term in cut.terms] == ["sin(sb_mul(x, y))", "floor(z)"]  # largest first
+    assert "return ((sbStatic.x * cos(t)) + sbStatic.y);" in cut.frame_functions
+    assert "float sb_s0(float x, float y, float z, float t) { return sin((x * y)); }" in cut.static_functions
+    assert "sbStatic = vec4(sb_s0(position.x, position.y, position.z, 0.0), " \
+           "sb_s1(position.x, position.y, position.z, 0.0), 0.0, 0.0);" in cut.prepass
+    assert glsl.operations(cut.snippet) == 3 < glsl.operations(glsl.three_snippet(genome, GRID_BOUNDS)) == 6
+
+
+def test_a_time_free_tree_is_one_value_and_a_timed_one_has_no_split():
+    still = validate_genome({"mode": "axes", "trees": [parse("sin(x) * y"), parse("t"), parse("sin(x) * y")]})
+    cut = glsl.split(still, GRID_BOUNDS)
+    assert len(cut.terms) == 1  # the same part in two trees is computed once
+    assert cut.frame_functions.count("return sbStatic.x;") == 2
+    assert glsl.split(validate_genome({"mode": "uniform", "trees": [parse("sin(t) * t + 2")]}), GRID_BOUNDS) is None
+
+
+def test_at_most_four_parts_split_the_largest():
+    genome = validate_genome({"mode": "uniform", "trees": [
+        parse("t * (sin(x) + cos(y) * t + floor(z) * t + sin(x * y * z) * t + ceil(cos(x + y)) * t)")]})
+    cut = glsl.split(genome, GRID_BOUNDS)
+    texts = [glsl.expression(term) for term in cut.terms]
+    assert len(texts) == glsl.STATIC_CAPACITY == 4
+    assert texts[0] == "sin(sb_mul(sb_mul(x, y), z))" and "floor(z)" not in texts  # floor(z) is the smallest of five
+    assert "floor(z)" in cut.frame_functions
+
+
+@settings(max_examples=150, deadline=None)
+@given(trees(7), trees(5))
+def test_split_terms_are_time_free_maximal_parts(first, second):
+    genome = validate_genome({"mode": "axes", "trees": [first, second, ["mul", first, "t"]]})
+    cut = glsl.split(genome, GRID_BOUNDS)
+    if cut is None:
+        return
+    texts = [glsl.expression(term) for term in cut.terms]
+    assert 1 <= len(texts) <= glsl.STATIC_CAPACITY and len(set(texts)) == len(texts)
+    for term in cut.terms:
+        assert isinstance(term, list) and "t" not in re.findall(r"[a-z_]+", glsl.expression(term))
+    # Each attribute component is read, and only those that exist.
+    used = set(re.findall(r"sbStatic\.([xyzw])", cut.frame_functions))
+    assert used == set("xyzw"[: len(texts)])
+    # No more operations per frame than the whole; the per-frame text names no part it reads.
+    assert glsl.operations(cut.snippet) <= glsl.operations(glsl.three_snippet(genome, GRID_BOUNDS))

@@ -18,6 +18,12 @@ export interface Individual {
   text: string;
   /** GLSL declarations: the sb* uniforms, helpers and sb_displacement(). */
   glsl: string;
+  /**
+   * The same displacement split at time (shapebreeder/expr/glsl.py): `prepass`
+   * computes its time-free parts once per vertex into `sbStatic`, which `glsl` reads.
+   * Absent or null when every operation depends on time.
+   */
+  split?: { prepass: string; glsl: string } | null;
   /** Where it reaches over the loop at amplitude 1 (robust to a few outlier vertices). */
   extent?: Extent | null;
 }

@@ -1,6 +1,8 @@
 // The grid: one WebGLRenderer on one canvas, nine scissored viewports (after three's
-// webgl_multiple_elements example), nine meshes sharing one BufferGeometry. One cell
-// can fill the canvas alone ("solo"); the others then are not drawn.
+// webgl_multiple_elements example), nine meshes sharing one model's vertex buffers.
+// A cell whose displacement has time-free parts reads them from its own attribute,
+// computed once per nine (prepass.ts). One cell can fill the canvas alone ("solo");
+// the others then are not drawn.
 import {
   Color,
   DirectionalLight,
@@ -10,7 +12,7 @@ import {
   Vector3,
   WebGLRenderer,
 } from 'three';
-import type { BufferGeometry, Material, Object3D, WebGLProgram } from 'three';
+import type { BufferGeometry, Camera, GLBufferAttribute, Material, Object3D, WebGLProgram } from 'three';
 import type { Individual } from '../data/api';
 import { CameraRig } from './cameras';
 import type { Box } from './framing';
@@ -19,6 +21,7 @@ import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
 import { MODEL_EXTENT } from './models';
 import { VisibilityCheck } from './visibility';
+import { Prepass, cellGeometry } from './prepass';
 import { probeRenderer, qualityFor } from './renderQuality';
 import type { RenderQuality } from './renderQuality';
 
@@ -53,7 +56,12 @@ export interface CellReport {
 
 export interface GridInfo {
   programs: number;
+  /** three's geometries: the model's, and at most one per cell that reads time-free parts. */
   geometries: number;
+  /** Distinct vertex buffers the nine draw: 1, however many geometries share them. */
+  models: number;
+  /** Cells drawn with their time-free parts computed once (prepass.ts), not every frame. */
+  split: number;
   /** The cells' material types (renderQuality.ts chooses), each once. */
   materials: string[];
   /** What the context was made with (renderQuality.ts) and what it got. */
@@ -73,6 +81,12 @@ export class Grid {
   private readonly meshes: Mesh[] = [];
   private readonly visibility: VisibilityCheck;
   private individuals: Individual[] = [];
+  /** The model every cell shows, and per cell its copy with a time-free attribute (made when first needed). */
+  private base: BufferGeometry | null = null;
+  private cellGeometries: Array<{ geometry: BufferGeometry; values: GLBufferAttribute } | null> = [];
+  /** The GLSL each cell is drawn with: the split form, or the whole one. */
+  private cellGlsl: Array<string | null> = [];
+  private readonly prepass: Prepass;
   /** Compile outcome per program key: null when it compiled, else the message. */
   private readonly programErrors = new Map<string, string | null>();
   private compilingKey: string | null = null;
@@ -98,12 +112,13 @@ export class Grid {
     this.overlays = overlays;
     this.visibility = new VisibilityCheck(this.renderer.getContext() as WebGL2RenderingContext, CELL_COUNT);
     this.keyLight = addCellLights(this.scene);
+    this.prepass = new Prepass(this.renderer);
     this.resizeIfNeeded();
   }
 
   /** The box of the model on show, undisplaced (MODEL_EXTENT across when none yet). */
   modelBox(): Box {
-    const box = this.meshes[0]?.geometry.boundingBox;
+    const box = this.base?.boundingBox;
     if (box === null || box === undefined || box.isEmpty()) {
       const half = MODEL_EXTENT / 2;
       return { low: [-half, -half, -half], high: [half, half, half] };
@@ -113,7 +128,8 @@ export class Grid {
 
   /** Show `geometry` (normalised) in every cell; the nine meshes share it. */
   setGeometry(geometry: BufferGeometry): void {
-    const previous = this.meshes[0]?.geometry;
+    const previous = this.base;
+    this.base = geometry;
     if (this.meshes.length === 0) {
       for (let i = 0; i < CELL_COUNT; i++) {
         const mesh = new Mesh(geometry);
@@ -126,7 +142,14 @@ export class Grid {
     } else {
       for (const mesh of this.meshes) mesh.geometry = geometry;
     }
-    if (previous !== undefined && previous !== geometry) previous.dispose();
+    if (previous !== null && previous !== geometry) {
+      // The copies share the old model's buffers, which go with it.
+      for (const cell of this.cellGeometries) cell?.geometry.dispose();
+      this.cellGeometries = [];
+      previous.dispose();
+    }
+    // The time-free parts are values at this model's vertices.
+    if (this.individuals.length > 0) this.showCells();
     for (const listener of this.geometryListeners) listener();
   }
 
@@ -138,19 +161,50 @@ export class Grid {
   /** Show these individuals, one per cell; disposes the materials they replace. */
   setIndividuals(individuals: Individual[]): void {
     if (this.meshes.length === 0) throw new Error('Grid.setGeometry must come before setIndividuals');
-    const old = this.meshes.map((mesh) => mesh.material as Material);
     this.individuals = individuals.slice(0, CELL_COUNT);
+    this.showCells();
+    this.forgetOldPrograms();
+    this.visibility.reset();
+    for (let i = 0; i < CELL_COUNT; i++) this.overlays.showNote(i, null);
+  }
+
+  /** Give each cell its individual's material (split where it can be) and compile it. */
+  private showCells(): void {
+    const old = this.meshes.map((mesh) => mesh.material as Material);
     this.meshes.forEach((mesh, i) => {
       const individual = this.individuals[i];
-      mesh.material = individual ? createDisplacementMaterial(individual.glsl, this.uniforms, this.quality.shading) : [];
       this.overlays.showCaption(i, individual?.text ?? null);
+      const glsl = individual === undefined ? null : this.splitCell(i, individual) ?? this.wholeCell(i, individual);
+      this.cellGlsl[i] = glsl;
+      mesh.material = glsl === null ? [] : createDisplacementMaterial(glsl, this.uniforms, this.quality.shading);
     });
     this.compileCells();
     // Programs still used by a survivor stay; three releases the rest with their material.
     for (const material of old) if (!Array.isArray(material)) material.dispose();
-    this.forgetOldPrograms();
-    this.visibility.reset();
-    for (let i = 0; i < CELL_COUNT; i++) this.overlays.showNote(i, null);
+  }
+
+  /** Cell `index` on its copy of the model, its time-free parts computed: the split GLSL, or null if it has none or they fail. */
+  private splitCell(index: number, individual: Individual): string | null {
+    const split = individual.split;
+    if (split === null || split === undefined || this.base === null) return null;
+    let cell = this.cellGeometries[index] ?? null;
+    if (cell === null) {
+      const values = this.prepass.staticAttribute(this.base);
+      cell = { geometry: cellGeometry(this.base, values), values };
+      this.cellGeometries[index] = cell;
+    }
+    const failure = this.prepass.run(split.prepass, this.base, cell.values);
+    if (failure !== null) {
+      console.warn(`shapebreeder: cell ${index + 1} computes every part each frame: ${shaderMessage(failure)}`);
+      return null;
+    }
+    this.meshes[index]!.geometry = cell.geometry;
+    return split.glsl;
+  }
+
+  private wholeCell(index: number, individual: Individual): string {
+    if (this.base !== null) this.meshes[index]!.geometry = this.base;
+    return individual.glsl;
   }
 
   /** Show cell `index` alone, filling the canvas; null shows all nine. */
@@ -228,6 +282,8 @@ export class Grid {
     return {
       programs: this.renderer.info.programs?.length ?? 0,
       geometries: this.renderer.info.memory.geometries,
+      models: new Set(this.meshes.map((mesh) => mesh.geometry.getAttribute('position'))).size,
+      split: this.cellGlsl.filter((glsl, i) => glsl !== null && glsl !== this.individuals[i]?.glsl).length,
       materials: [...new Set(this.meshes.flatMap((mesh) => (Array.isArray(mesh.material) ? [] : [mesh.material.type])))],
       quality: {
         ...this.quality,
@@ -243,29 +299,41 @@ export class Grid {
     this.meshes.forEach((mesh, i) => {
       const individual = this.individuals[i];
       if (individual === undefined) return this.overlays.showError(i, null);
-      const key = programKey(individual.glsl);
-      if (!this.programErrors.has(key)) {
-        this.compilingKey = key;
-        try {
-          this.renderer.compile(mesh, camera, this.scene);
-          if (!this.linked(mesh.material as Material) && !this.programErrors.has(key)) {
-            this.programErrors.set(key, 'the program did not link');
-          }
-          if (!this.programErrors.has(key)) this.programErrors.set(key, null);
-        } catch (error) {
-          this.programErrors.set(key, error instanceof Error ? error.message : String(error));
-        } finally {
-          this.compilingKey = null;
-        }
+      let message = this.compileCell(mesh, this.cellGlsl[i]!, camera);
+      if (message !== null && this.cellGlsl[i] !== individual.glsl) {
+        // The split form failed where the whole may not: draw the whole.
+        (mesh.material as Material).dispose();
+        this.cellGlsl[i] = this.wholeCell(i, individual);
+        mesh.material = createDisplacementMaterial(individual.glsl, this.uniforms, this.quality.shading);
+        message = this.compileCell(mesh, individual.glsl, camera);
       }
-      const message = this.programErrors.get(key) ?? null;
       this.overlays.showError(i, message === null ? null : `This shader did not compile: ${message}`);
     });
   }
 
+  /** Compile `mesh`'s program (of `glsl`) once; null when it compiled, else the message. */
+  private compileCell(mesh: Mesh, glsl: string, camera: Camera): string | null {
+    const key = programKey(glsl);
+    if (!this.programErrors.has(key)) {
+      this.compilingKey = key;
+      try {
+        this.renderer.compile(mesh, camera, this.scene);
+        if (!this.linked(mesh.material as Material) && !this.programErrors.has(key)) {
+          this.programErrors.set(key, 'the program did not link');
+        }
+        if (!this.programErrors.has(key)) this.programErrors.set(key, null);
+      } catch (error) {
+        this.programErrors.set(key, error instanceof Error ? error.message : String(error));
+      } finally {
+        this.compilingKey = null;
+      }
+    }
+    return this.programErrors.get(key) ?? null;
+  }
+
   /** Keep compile outcomes only for the programs on show, so the map stays small. */
   private forgetOldPrograms(): void {
-    const current = new Set(this.individuals.map((individual) => programKey(individual.glsl)));
+    const current = new Set(this.cellGlsl.flatMap((glsl) => (glsl === null ? [] : [programKey(glsl)])));
     for (const key of this.programErrors.keys()) if (!current.has(key)) this.programErrors.delete(key);
   }
 
@@ -283,8 +351,8 @@ export class Grid {
   }
 
   private drawable(index: number): boolean {
-    const individual = this.individuals[index];
-    return individual !== undefined && this.programErrors.get(programKey(individual.glsl)) === null;
+    const glsl = this.cellGlsl[index];
+    return this.individuals[index] !== undefined && glsl !== null && glsl !== undefined && this.programErrors.get(programKey(glsl)) === null;
   }
 
   private resizeIfNeeded(): void {
