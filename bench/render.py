@@ -26,7 +26,8 @@ the default model (the human):
     trees grow with the picks, and so does the vertex shader's work. Frames are
     counted once the history strip has drawn its pictures (STRIP_DRAWN).
 (f) with ``--generations N``: (e) against (c) on the same pixels: each of the nine
-    computes its own tree for every vertex, but its displacement is multiplied by a
+    computes its own shader for every vertex (what depends on time; the rest once per
+    nine, glsl.split), but its displacement is multiplied by a
     uniform the page leaves at 0, so every cell draws the rest pose. (e) / (c) is
     what a person sees; (f) is the shaders' share of it, apart from the bred shapes'
     pixels (a software rasteriser pays for every pixel a long streak covers).
@@ -166,11 +167,19 @@ def breed(url: str, evolution_id: str, generations: int, seed: int = 1) -> None:
         api(url, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [rng.choice(shown)["id"]], "generations": 1})
 
 
-def operations(url: str, evolution_id: str) -> list[int]:
-    """GLSL operations per vertex of each of the nine shown (glsl.operations)."""
+def operations(url: str, evolution_id: str) -> list[tuple[int, int]]:
+    """GLSL operations per vertex of each of the nine shown (glsl.operations): the
+    whole tree's, and what the grid computes every frame (the split's, glsl.split)."""
     from shapebreeder.expr import glsl
 
-    return [glsl.operations(i["glsl"]) for i in api(url, "GET", f"/api/evolutions/{evolution_id}")["shown"]]
+    shown = api(url, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+    return [(glsl.operations(i["glsl"]), glsl.operations((i.get("split") or i)["glsl"])) for i in shown]
+
+
+def describe_operations(ops: list[tuple[int, int]]) -> str:
+    whole, frame = [w for w, _ in ops], [f for _, f in ops]
+    return (f"GLSL operations per vertex, median {statistics.median(whole):.0f} (max {max(whole)}), "
+            f"per frame {statistics.median(frame):.0f} (max {max(frame)})")
 
 
 def answer_changed(route, change) -> None:
@@ -349,8 +358,7 @@ def main() -> None:
     print(f"(b) app grid, nine programs of that displacement:  {app:6.2f} frames/s  {cost('app')}")
     print(f"    ratio (b) / (a): {ratio:5.2f}   target >= {RATIO_TARGET}: {'met' if ratio >= RATIO_TARGET else 'NOT MET'}")
     print(f"(c) app grid, the evolution's own nine:            {own:6.2f} frames/s  {cost('app_own')}   "
-          f"({own / plain:4.2f} of (a)); GLSL operations per vertex, median {statistics.median(ops['own']):.0f} "
-          f"(max {max(ops['own'])})")
+          f"({own / plain:4.2f} of (a)); {describe_operations(ops['own'])}")
     if figures["long"]:
         long = rate("long")
         work = ms("app_own") / ms("long")
@@ -358,8 +366,7 @@ def main() -> None:
         print(f"(e) app grid, {len(long_ids)} other evolutions' own nine at generation {args.generations}: "
               f"{long:6.2f} frames/s  {cost('long')}   ({long / own:4.2f} of (c)'s frames/s at generation 0, "
               f"target >= 0.9: {'met' if long >= 0.9 * own else 'NOT MET'}; {work:4.2f} of its CPU per frame, "
-              f"inverted; each evolution {each}); GLSL operations per vertex, median "
-              f"{statistics.median(ops['long']):.0f} (max {max(ops['long'])})")
+              f"inverted; each evolution {each}); {describe_operations(ops['long'])}")
         still_own, still_long = rate("still_own"), rate("still_long")
         print(f"(f) the same on the same pixels (each cell computes its tree, draws the rest pose): "
               f"generation 0 {still_own:6.2f} frames/s {cost('still_own')}, generation {args.generations} "

@@ -12,7 +12,7 @@ import {
   Vector3,
   WebGLRenderer,
 } from 'three';
-import type { BufferGeometry, Camera, GLBufferAttribute, Material, Object3D, WebGLProgram } from 'three';
+import type { BufferAttribute, BufferGeometry, Camera, Material, Object3D, WebGLProgram } from 'three';
 import type { Individual } from '../data/api';
 import { CameraRig } from './cameras';
 import type { Box } from './framing';
@@ -83,7 +83,7 @@ export class Grid {
   private individuals: Individual[] = [];
   /** The model every cell shows, and per cell its copy with a time-free attribute (made when first needed). */
   private base: BufferGeometry | null = null;
-  private cellGeometries: Array<{ geometry: BufferGeometry; values: GLBufferAttribute } | null> = [];
+  private cellGeometries: Array<{ geometry: BufferGeometry; values: BufferAttribute } | null> = [];
   /** The GLSL each cell is drawn with: the split form, or the whole one. */
   private cellGlsl: Array<string | null> = [];
   private readonly prepass: Prepass;

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { BoxGeometry, GLBufferAttribute } from 'three';
+import { BoxGeometry, BufferAttribute } from 'three';
 import { STATIC_ATTRIBUTE, cellGeometry } from './prepass';
 
 describe('cellGeometry', () => {
@@ -7,7 +7,7 @@ describe('cellGeometry', () => {
     const base = new BoxGeometry(1, 1, 1);
     base.computeBoundingBox();
     const count = base.getAttribute('position').count;
-    const values = new GLBufferAttribute({} as WebGLBuffer, 5126, 4, 4, count);
+    const values = new BufferAttribute(new Float32Array(count * 4), 4);
     const cell = cellGeometry(base, values);
     for (const name of Object.keys(base.attributes)) expect(cell.getAttribute(name)).toBe(base.getAttribute(name));
     expect(cell.index).toBe(base.index);

@@ -1,11 +1,13 @@
 // The time-free parts of the nine's displacements, computed once per vertex instead
 // of every frame (shapebreeder/expr/glsl.py, "the grid's split"): the server's
-// prepass shader runs over the model's positions with transform feedback into a vec4
-// buffer, which each cell's geometry reads as its `sbStatic` attribute. three.js has
-// no transform feedback, so this is raw WebGL2 on three's context, which is told
-// afterwards (resetState) that its cached GL state is gone.
-import { BufferGeometry, GLBufferAttribute } from 'three';
-import type { BufferAttribute, WebGLRenderer } from 'three';
+// prepass shader runs over the model's positions with transform feedback, on the
+// GPU, so the values are GLSL's own; they are read back into each cell's `sbStatic`
+// attribute, an ordinary vertex buffer. (Drawing straight from the transform-feedback
+// buffer cost more per frame than it saved on SwiftShader: docs/design-notes.md.)
+// three.js has no transform feedback, so this is raw WebGL2 on three's context,
+// which is told afterwards (resetState) that its cached GL state is gone.
+import { BufferAttribute, BufferGeometry, DynamicDrawUsage } from 'three';
+import type { WebGLRenderer } from 'three';
 
 /** The attribute the split snippet declares (glsl.STATIC_ATTRIBUTE). */
 export const STATIC_ATTRIBUTE = 'sbStatic';
@@ -19,7 +21,14 @@ const PROGRAM_CACHE = 32;
 export class Prepass {
   private readonly gl: WebGL2RenderingContext;
   private readonly programs = new Map<string, WebGLProgram | string>();
-  private positions: { geometry: BufferGeometry; buffer: WebGLBuffer; vao: WebGLVertexArrayObject; count: number } | null = null;
+  private positions: {
+    geometry: BufferGeometry;
+    buffer: WebGLBuffer;
+    vao: WebGLVertexArrayObject;
+    count: number;
+    /** Where the pass writes, count vec4s, before it is read back. */
+    output: WebGLBuffer;
+  } | null = null;
 
   constructor(private readonly renderer: WebGLRenderer) {
     this.gl = renderer.getContext() as WebGL2RenderingContext;
@@ -27,19 +36,19 @@ export class Prepass {
 
   /**
    * Write `source`'s outputs for every vertex of `geometry` into `target` (made by
-   * staticAttribute for that geometry). Returns null, or why it could not (a
-   * compile or link message), in which case the cell should use the whole shader.
+   * staticAttribute for that geometry) and mark it for upload. Returns null, or why
+   * it could not (a compile or link message): the cell should use the whole shader.
    */
-  run(source: string, geometry: BufferGeometry, target: GLBufferAttribute): string | null {
+  run(source: string, geometry: BufferGeometry, target: BufferAttribute): string | null {
     const program = this.program(source);
     if (typeof program === 'string') return program;
     const gl = this.gl;
-    const { vao, count } = this.positionsOf(geometry);
+    const { vao, count, output } = this.positionsOf(geometry);
     const feedback = gl.createTransformFeedback();
     gl.useProgram(program);
     gl.bindVertexArray(vao);
     gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, feedback);
-    gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, target.buffer);
+    gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, output);
     gl.enable(gl.RASTERIZER_DISCARD);
     gl.beginTransformFeedback(gl.POINTS);
     gl.drawArrays(gl.POINTS, 0, count);
@@ -50,20 +59,19 @@ export class Prepass {
     gl.deleteTransformFeedback(feedback);
     gl.bindVertexArray(null);
     gl.useProgram(null);
+    // Once per nine: the wait for the GPU is paid when the nine change, not per frame.
+    gl.bindBuffer(gl.COPY_READ_BUFFER, output);
+    gl.getBufferSubData(gl.COPY_READ_BUFFER, 0, target.array as Float32Array);
+    gl.bindBuffer(gl.COPY_READ_BUFFER, null);
     this.renderer.resetState();
+    target.needsUpdate = true;
     return null;
   }
 
-  /** A vec4-per-vertex buffer for `geometry`'s vertices, as three reads an attribute. */
-  staticAttribute(geometry: BufferGeometry): GLBufferAttribute {
-    const gl = this.gl;
-    const count = geometry.getAttribute('position').count;
-    const buffer = gl.createBuffer();
-    gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
-    gl.bufferData(gl.ARRAY_BUFFER, count * 16, gl.DYNAMIC_COPY);
-    gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    this.renderer.resetState();
-    return new GLBufferAttribute(buffer, gl.FLOAT, 4, 4, count);
+  /** A vec4 per vertex of `geometry`, for run() to fill. */
+  staticAttribute(geometry: BufferGeometry): BufferAttribute {
+    const attribute = new BufferAttribute(new Float32Array(geometry.getAttribute('position').count * 4), 4);
+    return attribute.setUsage(DynamicDrawUsage);
   }
 
   /** Free the programs and the positions' copy (the attributes belong to their geometries). */
@@ -126,7 +134,7 @@ export class Prepass {
   }
 
   /** The positions in a buffer and vertex array of our own: three's are its own business. */
-  private positionsOf(geometry: BufferGeometry): { vao: WebGLVertexArrayObject; count: number } {
+  private positionsOf(geometry: BufferGeometry): { vao: WebGLVertexArrayObject; count: number; output: WebGLBuffer } {
     if (this.positions?.geometry === geometry) return this.positions;
     this.releasePositions();
     const gl = this.gl;
@@ -139,6 +147,9 @@ export class Prepass {
     }
     const vao = gl.createVertexArray();
     const buffer = gl.createBuffer();
+    const output = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, output);
+    gl.bufferData(gl.ARRAY_BUFFER, position.count * 16, gl.DYNAMIC_READ);
     gl.bindVertexArray(vao);
     gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
     gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW);
@@ -146,7 +157,7 @@ export class Prepass {
     gl.vertexAttribPointer(POSITION_LOCATION, 3, gl.FLOAT, false, 0, 0);
     gl.bindVertexArray(null);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    this.positions = { geometry, buffer, vao, count: position.count };
+    this.positions = { geometry, buffer, vao, count: position.count, output };
     return this.positions;
   }
 
@@ -154,18 +165,17 @@ export class Prepass {
     if (this.positions === null) return;
     this.gl.deleteVertexArray(this.positions.vao);
     this.gl.deleteBuffer(this.positions.buffer);
+    this.gl.deleteBuffer(this.positions.output);
     this.positions = null;
   }
 }
 
 /** A geometry that shares `base`'s attributes and index, plus `staticValues` as sbStatic. */
-export function cellGeometry(base: BufferGeometry, staticValues: GLBufferAttribute): BufferGeometry {
+export function cellGeometry(base: BufferGeometry, staticValues: BufferAttribute): BufferGeometry {
   const geometry = new BufferGeometry();
   for (const [name, attribute] of Object.entries(base.attributes)) geometry.setAttribute(name, attribute);
   geometry.setIndex(base.index);
-  // three draws a GLBufferAttribute as any other (its webgl_buffergeometry_glbufferattribute
-  // example); @types/three's setAttribute does not list it.
-  geometry.setAttribute(STATIC_ATTRIBUTE, staticValues as unknown as BufferAttribute);
+  geometry.setAttribute(STATIC_ATTRIBUTE, staticValues);
   geometry.boundingBox = base.boundingBox;
   geometry.boundingSphere = base.boundingSphere;
   return geometry;
