@@ -290,10 +290,11 @@ SPLIT_HELPERS = GLSL_HELPERS + UNSATURATED_HELPERS
 def static_terms(genome: Genome, capacity: int = STATIC_CAPACITY) -> list[Tree]:
     """The largest time-free operation subtrees of ``genome`` that are not inside a
     larger one (each distinct once), at most ``capacity``, largest first."""
-    found: dict[str, tuple[int, int, Tree]] = {}  # text -> (-size, first seen, subtree)
+    ids: dict[tuple, int] = {}  # one structure table for all trees: a part two trees share is one
+    found: dict[int, tuple[int, int, Tree]] = {}  # id -> (-size, first seen, subtree)
     for tree in genome.trees:
-        # Post-order: (timed, size) of each node, children before parents.
-        facts: list[tuple[bool, int]] = []
+        # Post-order: (id, timed, size) of each node, children before parents.
+        facts: list[tuple[int, bool, int]] = []
         stack: list[tuple[Tree, bool]] = [(tree, False)]
         while stack:
             node, visited = stack.pop()
@@ -302,19 +303,22 @@ def static_terms(genome: Genome, capacity: int = STATIC_CAPACITY) -> list[Tree]:
                 stack.extend((child, False) for child in reversed(node[1:]))
                 continue
             if not isinstance(node, list):
-                facts.append((node == "t", 0))
+                key: tuple = ("var", node) if isinstance(node, str) else ("const", float(node))
+                facts.append((ids.setdefault(key, len(ids)), node == "t", 0))
                 continue
             arity = len(node) - 1
             children = facts[-arity:]
             del facts[-arity:]
-            timed = any(child[0] for child in children)
+            timed = any(child[1] for child in children)
             if timed:
-                for (child_timed, size), child in zip(children, node[1:]):
-                    if not child_timed and isinstance(child, list):
-                        found.setdefault(expression(child), (-size, len(found), child))
-            facts.append((timed, 1 + sum(child[1] for child in children)))
-        if not facts[0][0] and isinstance(tree, list):
-            found.setdefault(expression(tree), (-facts[0][1], len(found), tree))
+                for (ident, child_timed, size), child in zip(children, node[1:]):
+                    if not child_timed and isinstance(child, list) and ident not in found:
+                        found[ident] = (-size, len(found), child)
+            key = (node[0], *(child[0] for child in children))
+            facts.append((ids.setdefault(key, len(ids)), timed, 1 + sum(child[2] for child in children)))
+        ident, timed, size = facts[0]
+        if not timed and isinstance(tree, list) and ident not in found:
+            found[ident] = (-size, len(found), tree)
     return [entry[2] for entry in sorted(found.values(), key=lambda entry: entry[:2])[:capacity]]
 
 
