@@ -71,7 +71,7 @@ def individuals_out(raws: list[dict], model_id: str | None, params: dict) -> lis
     return [
         IndividualOut(id=raw["id"], genome=genome.to_json(), text=genome_text(genome),
                       glsl=glsl.three_snippet(genome, GRID_BOUNDS),
-                      split=None if cut is None else SplitOut(prepass=cut.prepass, glsl=cut.snippet),
+                      split=None if cut is None else SplitOut(prepass=cut.prepass, glsl=cut.snippet, values=len(cut.terms)),
                       extent=None if box is None else ExtentOut(low=tuple(box[0]), high=tuple(box[1])))
         for raw, genome, box, cut in zip(raws, genomes, boxes, splits)
     ]

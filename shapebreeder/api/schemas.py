@@ -165,6 +165,7 @@ class SplitOut(BaseModel):
         "a GLSL ES 3.00 vertex shader that computes the displacement's time-free parts "
         "once per vertex from `in vec3 position` into `out vec4 sbStatic` (transform feedback)"))
     glsl: str = Field(description="the declarations of `glsl`, reading those parts from `in vec4 sbStatic`")
+    values: int = Field(ge=1, le=4, description="how many components of sbStatic are used (x, then y, z, w)")
 
 
 class IndividualOut(BaseModel):

@@ -148,9 +148,10 @@ def save_screenshot(page, tmp_path: Path) -> Path:
     return path
 
 
-def first_cell_as(text: str):
+def first_cell_as(text: str, whole: bool = False):
     """A route handler for the new evolution's POST: its first cell becomes ``text``
-    (a uniform displacement), as the server would send it, framed as the rest pose."""
+    (a uniform displacement), as the server would send it, framed as the rest pose.
+    ``whole``: every cell without its split (drawn as the whole shader)."""
     from shapebreeder.api.evolutions import GRID_BOUNDS
     from shapebreeder.expr import glsl, validate_genome
     from shapebreeder.expr.parse import parse
@@ -165,7 +166,11 @@ def first_cell_as(text: str):
         body = response.json()
         cut = glsl.split(genome, GRID_BOUNDS)
         body["shown"][0].update(genome=genome.to_json(), text=genome_text(genome), glsl=glsl.three_snippet(genome, GRID_BOUNDS),
-                                split=None if cut is None else {"prepass": cut.prepass, "glsl": cut.snippet}, extent=None)
+                                split=None if cut is None else {"prepass": cut.prepass, "glsl": cut.snippet, "values": len(cut.terms)},
+                                extent=None)
+        if whole:
+            for individual in body["shown"]:
+                individual["split"] = None
         route.fulfill(response=response, body=json.dumps(body))
 
     return handler
@@ -393,3 +398,26 @@ def test_cells_split_at_time_draw_what_whole_shaders_draw(browser, live_server):
     for context, watched in pages:
         assert watched.page_errors == [] and watched.console_errors == []
         context.close()
+
+
+def test_a_cell_with_three_time_free_parts_draws_as_its_whole_shader(browser, live_server):
+    """Three parts in sbStatic's x, y and z (a cell's attribute holds only those):
+    cell 1 split and whole, the same nine around it (a seeded start), at two times."""
+    text = "sin(x * y) * cos(t) + floor(z) * t + sqrt(x + z) * sin(t)"
+    frames = {}
+    for whole in (False, True):
+        context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+        watched = watch(context)
+        watched.page.route("**/api/evolutions", first_cell_as(text, whole=whole))
+        open_grid(watched, live_server, params={"seed": 20261222})
+        info = watched.page.evaluate("window.__shapebreeder.info()")
+        assert (info["split"] == 0) == whole
+        frames[whole] = []
+        for t in (0.5, 4.2):
+            watched.page.evaluate(f"window.__shapebreeder.setTime({t})")
+            frames[whole].append(read_canvas(watched.page))
+        assert watched.page_errors == [] and watched.console_errors == []
+        context.close()
+    for split, whole in zip(frames[False], frames[True]):
+        assert drawn_fraction(split["cells"][0], split["background"]) > MIN_DRAWN_FRACTION
+        assert differing_fraction(split["cells"][0], whole["cells"][0]) < 0.0005

@@ -21,9 +21,10 @@ export interface Individual {
   /**
    * The same displacement split at time (shapebreeder/expr/glsl.py): `prepass`
    * computes its time-free parts once per vertex into `sbStatic`, which `glsl` reads.
-   * Absent or null when every operation depends on time.
+   * `values`: how many of its components are used (1-4). Absent or null when every
+   * operation depends on time.
    */
-  split?: { prepass: string; glsl: string } | null;
+  split?: { prepass: string; glsl: string; values: number } | null;
   /** Where it reaches over the loop at amplitude 1 (robust to a few outlier vertices). */
   extent?: Extent | null;
 }

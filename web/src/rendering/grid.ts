@@ -21,7 +21,7 @@ import type { Rect } from './layout';
 import { createDisplacementMaterial, createDisplacementUniforms, programKey } from './shaders';
 import { MODEL_EXTENT } from './models';
 import { VisibilityCheck } from './visibility';
-import { Prepass, cellGeometry } from './prepass';
+import { MAX_SPLIT_VERTICES, Prepass, STATIC_ATTRIBUTE, cellGeometry } from './prepass';
 import { probeRenderer, qualityFor } from './renderQuality';
 import type { RenderQuality } from './renderQuality';
 
@@ -187,11 +187,16 @@ export class Grid {
   private splitCell(index: number, individual: Individual): string | null {
     const split = individual.split;
     if (split === null || split === undefined || this.base === null) return null;
+    if (this.base.getAttribute('position').count > MAX_SPLIT_VERTICES) return null;
     let cell = this.cellGeometries[index] ?? null;
     if (cell === null) {
-      const values = this.prepass.staticAttribute(this.base);
+      const values = this.prepass.staticAttribute(this.base, split.values);
       cell = { geometry: cellGeometry(this.base, values), values };
       this.cellGeometries[index] = cell;
+    } else if (cell.values.itemSize !== split.values) {
+      // A new attribute, so three binds it afresh (nothing keeps the old one's buffer: it is collected).
+      cell.values = this.prepass.staticAttribute(this.base, split.values);
+      cell.geometry.setAttribute(STATIC_ATTRIBUTE, cell.values);
     }
     const failure = this.prepass.run(split.prepass, this.base, cell.values);
     if (failure !== null) {

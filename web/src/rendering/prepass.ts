@@ -15,12 +15,19 @@ export const STATIC_ATTRIBUTE = 'sbStatic';
 const FRAGMENT = '#version 300 es\nprecision highp float;\nout vec4 sbColour;\nvoid main() { sbColour = vec4(0.0); }\n';
 const POSITION_LOCATION = 0;
 
+/**
+ * Models with more vertices than this draw every cell whole: the copies would take
+ * 9 x 4-16 bytes a vertex (the server's own limit for a stored model, meshes.py).
+ */
+export const MAX_SPLIT_VERTICES = 500_000;
+
 /** Programs kept by source; a nine rarely repeats one, so few are worth keeping. */
 const PROGRAM_CACHE = 32;
 
 export class Prepass {
   private readonly gl: WebGL2RenderingContext;
   private readonly programs = new Map<string, WebGLProgram | string>();
+  private scratch = new Float32Array(0);
   private positions: {
     geometry: BufferGeometry;
     buffer: WebGLBuffer;
@@ -60,17 +67,24 @@ export class Prepass {
     gl.bindVertexArray(null);
     gl.useProgram(null);
     // Once per nine: the wait for the GPU is paid when the nine change, not per frame.
+    if (this.scratch.length !== count * 4) this.scratch = new Float32Array(count * 4);
     gl.bindBuffer(gl.COPY_READ_BUFFER, output);
-    gl.getBufferSubData(gl.COPY_READ_BUFFER, 0, target.array as Float32Array);
+    gl.getBufferSubData(gl.COPY_READ_BUFFER, 0, this.scratch);
     gl.bindBuffer(gl.COPY_READ_BUFFER, null);
     this.renderer.resetState();
+    // Only the components in use: a cell with one part keeps 4 bytes a vertex, not 16
+    // (the shader's vec4 reads the rest as 0).
+    const size = target.itemSize;
+    const values = target.array as Float32Array;
+    if (size === 4) values.set(this.scratch);
+    else for (let i = 0; i < count; i++) for (let k = 0; k < size; k++) values[i * size + k] = this.scratch[i * 4 + k]!;
     target.needsUpdate = true;
     return null;
   }
 
-  /** A vec4 per vertex of `geometry`, for run() to fill. */
-  staticAttribute(geometry: BufferGeometry): BufferAttribute {
-    const attribute = new BufferAttribute(new Float32Array(geometry.getAttribute('position').count * 4), 4);
+  /** `values` floats per vertex of `geometry` (1-4), for run() to fill. */
+  staticAttribute(geometry: BufferGeometry, values: number): BufferAttribute {
+    const attribute = new BufferAttribute(new Float32Array(geometry.getAttribute('position').count * values), values);
     return attribute.setUsage(DynamicDrawUsage);
   }
 
@@ -170,7 +184,7 @@ export class Prepass {
   }
 }
 
-/** A geometry that shares `base`'s attributes and index, plus `staticValues` as sbStatic. */
+/** A geometry that shares `base`'s attributes and index, plus `staticValues` as sbStatic (replace it with setAttribute). */
 export function cellGeometry(base: BufferGeometry, staticValues: BufferAttribute): BufferGeometry {
   const geometry = new BufferGeometry();
   for (const [name, attribute] of Object.entries(base.attributes)) geometry.setAttribute(name, attribute);
