@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Iterator, Mapping
 
 from . import numeric
 from .numeric import DEFAULT_MAX_DISPLACEMENT
@@ -28,6 +28,19 @@ THREE_UNIFORMS = {"sbTime": 0.0, "sbAmplitude": 1.0, "sbMaxDisplacement": DEFAUL
 THREE_INJECTION = "transformed += sb_displacement(transformed, objectNormal, sbTime, sbAmplitude, sbMaxDisplacement);"
 
 
+def _post_order(tree: Tree) -> Iterator[Tree]:
+    """Each node of ``tree``, children before parents, with an explicit stack so a
+    deep tree costs no Python recursion."""
+    stack: list[tuple[Tree, bool]] = [(tree, False)]
+    while stack:
+        node, visited = stack.pop()
+        if isinstance(node, list) and not visited:
+            stack.append((node, True))
+            stack.extend((child, False) for child in reversed(node[1:]))
+        else:
+            yield node
+
+
 def literal(value: float) -> str:
     """A GLSL float literal for ``value`` (always with '.' or an exponent)."""
     text = format_constant(value)
@@ -38,16 +51,9 @@ def literal(value: float) -> str:
 
 def expression(tree: Tree) -> str:
     """GLSL float expression of ``tree`` over the float variables x, y, z, t."""
-    # Post-order with an explicit stack so a deep tree costs no Python recursion.
     out: list[str] = []
-    stack: list[tuple[Tree, bool]] = [(tree, False)]
-    while stack:
-        node, visited = stack.pop()
+    for node in _post_order(tree):
         if isinstance(node, list):
-            if not visited:
-                stack.append((node, True))
-                stack.extend((child, False) for child in reversed(node[1:]))
-                continue
             arity = len(node) - 1
             args = out[-arity:]
             del out[-arity:]
@@ -86,13 +92,7 @@ def _hash_cons(tree: Tree, ids: dict[tuple, int], keys: list[tuple], insert: boo
     """The id of ``tree`` in the structure table (ids, keys), children before
     parents; with ``insert`` False, None when some node of it is not there."""
     out: list[int] = []
-    stack: list[tuple[Tree, bool]] = [(tree, False)]
-    while stack:
-        node, visited = stack.pop()
-        if isinstance(node, list) and not visited:
-            stack.append((node, True))
-            stack.extend((child, False) for child in reversed(node[1:]))
-            continue
+    for node in _post_order(tree):
         if isinstance(node, list):
             arity = len(node) - 1
             key: tuple = (node[0], *out[-arity:])
@@ -295,13 +295,7 @@ def static_terms(genome: Genome, capacity: int = STATIC_CAPACITY) -> list[Tree]:
     for tree in genome.trees:
         # Post-order: (id, timed, size) of each node, children before parents.
         facts: list[tuple[int, bool, int]] = []
-        stack: list[tuple[Tree, bool]] = [(tree, False)]
-        while stack:
-            node, visited = stack.pop()
-            if isinstance(node, list) and not visited:
-                stack.append((node, True))
-                stack.extend((child, False) for child in reversed(node[1:]))
-                continue
+        for node in _post_order(tree):
             if not isinstance(node, list):
                 key: tuple = ("var", node) if isinstance(node, str) else ("const", float(node))
                 facts.append((ids.setdefault(key, len(ids)), node == "t", 0))
