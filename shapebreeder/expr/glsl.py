@@ -9,6 +9,9 @@ Every target shares one function,
 same per-component clamp and the same "non-finite -> 0" rule (numeric.py).  Only
 validated trees reach this module, and it splices nothing but table entries,
 variable names and formatted numbers: no user text ever enters shader code.
+
+The app's grid also gets each genome split at time (``split``, below): the same
+sb_displacement, its time-free parts computed once per vertex by a prepass.
 """
 
 from __future__ import annotations
