@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import re
-import urllib.request
 from collections.abc import Iterator
 
 
@@ -24,7 +23,9 @@ from test_grid import (
     Watched,
     differing_fraction,
     drawn_fraction,
+    api,
     read_canvas,
+    shader_forms,
     start_from_dialog,
     watch,
 )
@@ -96,13 +97,6 @@ def step_requests(page) -> list[dict]:
         else None,
     )
     return sent
-
-
-def api(base_url: str, method: str, path: str, body: dict | None = None) -> dict:
-    data = None if body is None else json.dumps(body).encode()
-    request = urllib.request.Request(base_url + path, data=data, method=method, headers={"Content-Type": "application/json"})
-    with urllib.request.urlopen(request, timeout=30) as response:
-        return json.load(response)
 
 
 def alter_step_response(page, change) -> None:
@@ -403,10 +397,8 @@ def test_a_shader_that_fails_to_compile_is_reported_in_its_cell(watched: Watched
 
     def break_cell_six(body) -> None:
         # Both forms: the grid draws the whole when its split fails (glsl.split).
-        cell = body["shown"][5]
-        for form in (cell, cell.get("split") or {}):
-            if "glsl" in form:
-                form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
+        for form in shader_forms(body["shown"][5]):
+            form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
 
     alter_step_response(page, break_cell_six)
     page.keyboard.press("1")
@@ -431,11 +423,9 @@ def test_a_shape_that_collapses_to_nothing_says_so_in_its_cell(watched: Watched,
 
     def collapse_cell_three(body) -> None:
         # Every vertex moved onto the origin: nothing left to draw.
-        cell = body["shown"][2]
-        for form in (cell, cell.get("split") or {}):
-            if "glsl" in form:
-                form["glsl"], count = re.subn(r"vec3 d = .*?;\n", "vec3 d = -p;\n", form["glsl"], count=1)
-                assert count == 1
+        for form in shader_forms(body["shown"][2]):
+            form["glsl"], count = re.subn(r"vec3 d = .*?;\n", "vec3 d = -p;\n", form["glsl"], count=1)
+            assert count == 1
 
     alter_step_response(page, collapse_cell_three)
     page.keyboard.press("1")

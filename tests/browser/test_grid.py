@@ -13,6 +13,7 @@ import json
 import os
 import re
 import shutil
+import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -146,6 +147,20 @@ def save_screenshot(page, tmp_path: Path) -> Path:
     if target := os.environ.get("SHAPEBREEDER_SCREENSHOT"):
         shutil.copyfile(path, target)
     return path
+
+
+def api(base_url: str, method: str, path: str, body: dict | None = None) -> dict:
+    """The server's JSON answer to one request (the tests' own client)."""
+    data = None if body is None else json.dumps(body).encode()
+    request = urllib.request.Request(base_url + path, data=data, method=method, headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(request, timeout=120) as response:
+        return json.load(response)
+
+
+def shader_forms(individual: dict) -> list[dict]:
+    """The parts of a shown individual that carry GLSL: itself, and its split when it
+    has one (the grid draws the split, and the whole when the split fails)."""
+    return [individual] + ([individual["split"]] if individual.get("split") else [])
 
 
 def first_cell_as(text: str, whole: bool = False):
@@ -302,10 +317,8 @@ def test_a_broken_shader_is_reported_in_its_cell_only(watched: Watched, live_ser
             return route.continue_()
         response = route.fetch()
         body = response.json()
-        cell = body["shown"][4]
-        for form in (cell, cell.get("split") or {}):  # both: the grid draws the whole when the split fails
-            if "glsl" in form:
-                form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
+        for form in shader_forms(body["shown"][4]):
+            form["glsl"] += "\nvec3 sb_broken() { return undefined_name; }\n"
         route.fulfill(response=response, body=json.dumps(body))
 
     page.route("**/api/evolutions", break_cell_five)
@@ -347,24 +360,15 @@ def test_grid_follows_the_window_size(watched: Watched, live_server):
     assert watched.page_errors == []
 
 
-def _api(base_url: str, method: str, path: str, body: dict | None = None) -> dict:
-    import urllib.request
-
-    request = urllib.request.Request(base_url + path, method=method, data=None if body is None else json.dumps(body).encode(),
-                                     headers={"Content-Type": "application/json"})  # fmt: skip
-    with urllib.request.urlopen(request, timeout=120) as response:
-        return json.load(response)
-
-
 def test_cells_split_at_time_draw_what_whole_shaders_draw(browser, live_server):
     """The grid computes a cell's time-free parts once per nine (glsl.split, a
     transform-feedback prepass: rendering/prepass.ts) and reads them per frame: the
     same frames, at several times, as a page given only the whole shaders."""
-    evolution_id = _api(live_server, "POST", "/api/evolutions", {"params": {"seed": 20261222}})["id"]
+    evolution_id = api(live_server, "POST", "/api/evolutions", {"params": {"seed": 20261222}})["id"]
     for _ in range(8):  # bred a little: the nine grow time-free parts
-        shown = _api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
-        _api(live_server, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [shown[0]["id"]], "generations": 1})
-    shown = _api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+        shown = api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
+        api(live_server, "POST", f"/api/evolutions/{evolution_id}/steps", {"picks": [shown[0]["id"]], "generations": 1})
+    shown = api(live_server, "GET", f"/api/evolutions/{evolution_id}")["shown"]
     assert sum(individual["split"] is not None for individual in shown) >= 5
 
     def whole_only(route) -> None:
