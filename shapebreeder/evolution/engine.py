@@ -261,7 +261,8 @@ def start(params: Params, model: Any = None, strategy: Strategy | None = None) -
 
 
 def step(
-    state: State, picks: Sequence[str], generations: int = 1, model: Any = None, strategy: Strategy | None = None
+    state: State, picks: Sequence[str], generations: int = 1, model: Any = None, strategy: Strategy | None = None,
+    rejects: Sequence[str] = (),
 ) -> State:
     """Breed ``generations`` generations against the same ``picks`` (ids on show).
 
@@ -274,6 +275,7 @@ def step(
     if isinstance(generations, bool) or not isinstance(generations, int) or not 1 <= generations <= MAX_GENERATIONS:
         raise InvalidParams("generations", f"must be an integer in 1..{MAX_GENERATIONS}")
     picks = _checked_picks(state, picks)
+    rejects = _checked_rejects(state, picks, rejects)
     params = state.params
     strategy = strategy or strategy_for(params.fitness)
     run = _Run(params, state.forest.copy(), state.random_state, model, strategy, state.unsimplified_from)
@@ -282,7 +284,7 @@ def step(
     pick_members = [state.members[index[i]] for i in picks]
     # The blend cell of the last nine picked: the person took back part of the step.
     taken_back = bool(strategy.blend) and _blend_cell(run, state.rounds, strategy.blend) in pick_members
-    step_size, rounds = _guidance(strategy, state, picks, pick_members, index, taken_back)
+    step_size, rounds = _guidance(strategy, state, picks, pick_members, index, taken_back, rejects)
     size = INITIAL_STEP if step_size is None else step_size
     posterior = Posterior(run.behaviours, rounds, size) if strategy.history else None
     # Earlier picks survive too when the picks are remembered (not forced on show:
@@ -372,7 +374,7 @@ def _blend_cell(run: _Run, rounds: Sequence[Round], r: float) -> Member | None:
 
 def _guidance(
     strategy: Strategy, state: State, picks: list[str], pick_members: list[Member], index: dict,
-    taken_back: bool = False,
+    taken_back: bool = False, rejects: Sequence[str] = (),
 ):  # fmt: skip
     """(step size for this step, the rounds remembered after it); ``index``:
     the state's ids to their positions.  ``taken_back``: the person picked the
@@ -395,7 +397,8 @@ def _guidance(
     if not keep:
         return (size if strategy.fine_mutation else None), []
     others = tuple(state.members[index[i]] for i in state.shown_ids if i not in picks)
-    rounds = (state.rounds + [Round(tuple(pick_members), others)])[-keep:]
+    rejected = tuple(dict.fromkeys(state.members[index[i]] for i in rejects if state.members[index[i]] not in pick_members))
+    rounds = (state.rounds + [Round(tuple(pick_members), others, rejected)])[-keep:]
     return (size if strategy.fine_mutation else None), rounds
 
 
@@ -446,7 +449,8 @@ def _state(
     unsimplified_from = boundary if run.lazy else None
     remap = lambda member: tuple(mapping[r] for r in member)  # noqa: E731
     members = [remap(member) for member in members]
-    rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others))) for r in rounds]
+    rounds = [Round(tuple(map(remap, r.picks)), tuple(map(remap, r.others)), tuple(map(remap, r.rejected)))
+              for r in rounds]
     shown_ids = [ids[k] for k in showcase.chosen]
     # The next call's generator is seeded from this one's: 8 bytes of state to
     # store per generation, not the Mersenne Twister's 2.5 KB, and still one
@@ -470,6 +474,21 @@ def _checked_picks(state: State, picks: Sequence[str]) -> list[str]:
             out.append(pick)
     if not out:
         raise InvalidPick("pick at least one individual")
+    return out
+
+
+def _checked_rejects(state: State, picks: list[str], rejects: Sequence[str]) -> list[str]:
+    """Cells marked "not like this": on show, not picked, each once."""
+    if isinstance(rejects, (str, bytes)) or not isinstance(rejects, Sequence):
+        raise InvalidPick("rejects must be a list of individual ids")
+    out = []
+    for reject in rejects:
+        if not isinstance(reject, str) or reject not in state.shown_ids:
+            raise InvalidPick(f"{str(reject)[:40]!r} is not an individual on show")
+        if reject in picks:
+            raise InvalidPick(f"{reject!r} is both picked and marked not like this")
+        if reject not in out:
+            out.append(reject)
     return out
 
 

@@ -72,23 +72,28 @@ class Posterior:
         # nine are shades of one shape and the search stalls far from the target.
         self.extent = max(float(self.squares[latest_pick]), self.scale)
         self.width = 2.0 * step_size**2 * self.extent
-        self.choices = []
+        self.choices = []  # (weight, cells with the chosen one first, sign: 1 picked as closest, -1 marked unlike)
         for age, r in enumerate(reversed(rounds)):
             shown = [position[m] for m in r.others]
             for pick in r.picks:
-                self.choices.append((DISCOUNT**age, np.array([position[pick], *shown])))  # (weight, cells, the pick first)
+                self.choices.append((DISCOUNT**age, np.array([position[pick], *shown]), 1))
+            # "Not like this": the marked cell read as the farthest of the cells not picked.
+            for reject in r.rejected:
+                rest = [position[m] for m in r.others if m != reject]
+                if rest:
+                    self.choices.append((DISCOUNT**age, np.array([position[reject], *rest]), -1))
         recent = [position[p] for r in rounds[-RECENT_PICKS:] for p in r.picks]
         self.recent = np.array(list(dict.fromkeys(recent)))
         # Choices with as many cells are scored together (one set of numpy calls
         # per size, not per round); their terms are then summed in self.choices'
         # order, so the scores are the same, bit for bit.
-        sizes: dict[int, list[np.ndarray]] = {}
+        sizes: dict[tuple[int, int], list[np.ndarray]] = {}
         self._order = []
-        for weight, cells in self.choices:
-            group = sizes.setdefault(len(cells), [])
-            self._order.append((weight, list(sizes).index(len(cells)), len(group)))
+        for weight, cells, sign in self.choices:
+            group = sizes.setdefault((len(cells), sign), [])
+            self._order.append((weight, list(sizes).index((len(cells), sign)), len(group)))
             group.append(cells)
-        self._groups = [(count, np.stack(cells)) for count, cells in sizes.items()]
+        self._groups = [(count, sign, np.stack(cells)) for (count, sign), cells in sizes.items()]
 
     def _distances(self, features: np.ndarray) -> np.ndarray:
         own = np.einsum("ij,ij->i", features, features).astype(np.float64)
@@ -100,8 +105,8 @@ class Posterior:
         gaps = self._distances(features)
         out = gaps[:, self.recent].min(axis=1) / self.width
         logs = []
-        for count, cells in self._groups:  # cells: (choices, count), the pick first
-            u = -gaps[:, cells] / self.tau
+        for count, sign, cells in self._groups:  # cells: (choices, count), the chosen one first
+            u = gaps[:, cells] / (-self.tau if sign > 0 else self.tau)
             top = u.max(axis=2, keepdims=True)
             log_choice = u[:, :, 0] - (top[:, :, 0] + np.log(np.exp(u - top).sum(axis=2)))
             logs.append(np.log((1 - SLIP) * np.exp(log_choice) + SLIP / count))

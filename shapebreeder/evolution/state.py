@@ -39,6 +39,8 @@ class Round:
 
     picks: tuple[Member, ...]
     others: tuple[Member, ...]
+    # Of the others, those the person marked "not like this" (negative evidence).
+    rejected: tuple[Member, ...] = ()
 
     def members(self) -> tuple[Member, ...]:
         return self.picks + self.others
@@ -113,7 +115,9 @@ class State:
             "guidance": {
                 "step_size": self.step_size,
                 "rounds": [
-                    {"picks": [list(m) for m in r.picks], "others": [list(m) for m in r.others]} for r in self.rounds
+                    {"picks": [list(m) for m in r.picks], "others": [list(m) for m in r.others],
+                     **({"rejected": [list(m) for m in r.rejected]} if r.rejected else {})}
+                    for r in self.rounds
                 ],
             },
             **({} if self.unsimplified_from is None else {"unsimplified_from": self.unsimplified_from}),
@@ -173,8 +177,11 @@ class State:
             raise InvalidState("guidance step_size must be a positive number")
         rounds = []
         for entry in guidance.get("rounds", []):
-            picks, others = (tuple(_member(roots, width, len(forest)) for roots in entry[k]) for k in ("picks", "others"))
-            rounds.append(Round(picks, others))
+            picks, others, rejected = (tuple(_member(roots, width, len(forest)) for roots in entry.get(k, ()))
+                                       for k in ("picks", "others", "rejected"))
+            if not set(rejected) <= set(others):
+                raise InvalidState("a round's rejected cells must be among its others")
+            rounds.append(Round(picks, others, rejected))
         unsimplified_from = raw.get("unsimplified_from")
         if unsimplified_from is not None and (type(unsimplified_from) is not int
                                               or not 0 <= unsimplified_from <= len(forest)):  # fmt: skip

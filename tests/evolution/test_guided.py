@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from shapebreeder.evolution import Params, State, start, step
+from shapebreeder.evolution import InvalidPick, InvalidState, Params, State, start, step
 from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.forest import CONSTANT, Forest
 from shapebreeder.evolution.guidance import Posterior
@@ -202,15 +202,15 @@ def test_posterior_scores_choices_of_one_size_together_bit_for_bit():
 
     forest, behaviours = model_behaviours()
     cells = add(forest, *(f"{0.1 * k} * sin(x + {k})" for k in range(1, 12)), "cos(y)", "0.5 * z * t")
-    rounds = [Round((cells[0],), tuple(cells[1:9])), Round((cells[3], cells[9]), tuple(cells[4:8])),
-              Round((cells[10],), tuple(cells[1:3])), Round((cells[11],), tuple(cells[2:10]))]
+    rounds = [Round((cells[0],), tuple(cells[1:9]), (cells[5],)), Round((cells[3], cells[9]), tuple(cells[4:8])),
+              Round((cells[10],), tuple(cells[1:3])), Round((cells[11],), tuple(cells[2:10]), (cells[2], cells[7]))]
     posterior = Posterior(behaviours, rounds, 0.5)
-    assert len(posterior._groups) >= 2  # rounds of several sizes
+    assert len(posterior._groups) >= 3  # rounds of several sizes, picks and marks
     features = behaviours.batch(add(forest, *(f"{0.05 * k} * cos(x * y + {k})" for k in range(40))))[0]
     gaps = posterior._distances(features)
     want = gaps[:, posterior.recent].min(axis=1) / posterior.width
-    for weight, shown in posterior.choices:
-        u = -gaps[:, shown] / posterior.tau
+    for weight, shown, sign in posterior.choices:
+        u = -sign * gaps[:, shown] / posterior.tau
         top = u.max(axis=1, keepdims=True)
         log_choice = u[:, 0] - (top[:, 0] + np.log(np.exp(u - top).sum(axis=1)))
         want -= weight * np.log((1 - SLIP) * np.exp(log_choice) + SLIP / len(shown))
@@ -468,3 +468,32 @@ def test_the_blend_cell_is_shown_and_picking_it_shrinks_the_step(model):
     moved_on = step(state, [other], model=model, strategy=strategy)
     assert taken_back.step_size < state.step_size < moved_on.step_size
     assert GUIDED.blend == 0.0  # an option, off by default
+
+
+def test_a_cell_marked_not_like_this_makes_its_likes_less_probable():
+    forest, behaviours = model_behaviours()
+    cells = add(forest, "0.5 * sin(x)", "0.5 * cos(y)", "0.4 * z", "0.3 * sin(z + t)", "0.6 * cos(x * y)")
+    plain = Posterior(behaviours, [Round((cells[0],), tuple(cells[1:]))], 0.5)
+    marked = Posterior(behaviours, [Round((cells[0],), tuple(cells[1:]), (cells[4],))], 0.5)
+    like_marked, like_other = add(forest, "0.6 * cos(x * y) + 0.05 * x", "0.4 * z + 0.05 * x")
+    features = behaviours.batch([like_marked, like_other])[0]
+    before, after = plain.scores(features), marked.scores(features)
+    assert after[0] - before[0] > after[1] - before[1] + 1.0  # the mark costs its look-alike most
+
+
+def test_marks_are_checked_and_remembered(model):
+    state = start(guided_params(), model=model)
+    pick, *rest = state.shown_ids
+    for bad in (["nope"], [pick], "x", [3]):
+        with pytest.raises(InvalidPick):
+            step(state, [pick], model=model, rejects=bad)
+    after = step(state, [pick], model=model, rejects=[rest[0], rest[0], rest[3]])
+    (last,) = after.rounds[-1:]
+    assert len(last.rejected) == 2 and set(last.rejected) <= set(last.others)
+    again = State.from_json(json.loads(json.dumps(after.to_json())))
+    assert again.rounds[-1].rejected == last.rejected
+    assert "rejected" not in step(state, [pick], model=model).to_json()["guidance"]["rounds"][-1]
+    broken = after.to_json()
+    broken["guidance"]["rounds"][-1]["rejected"] = broken["guidance"]["rounds"][-1]["picks"]
+    with pytest.raises(InvalidState):
+        State.from_json(broken)
