@@ -158,7 +158,8 @@ def step(evolution_id: str, body: StepIn):
                       f"{record.params.get('fitness', 'paper')}); ask for fewer")
     state = engine.State.from_json(record.state)
     mesh = _mesh_for(record.model_id)
-    new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh)
+    new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh,
+                            rejects=list(body.rejects))
     shown = [individual_json(i) for i in new_state.shown]
     record = store.advance(database(), record, new_state.generation, shown, list(body.picks), new_state.to_json())
     return evolution_out(record)

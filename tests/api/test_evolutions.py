@@ -122,6 +122,31 @@ def test_bad_steps(client):
     assert ok.status_code == 200
 
 
+def test_not_like_this_marks(client, app):
+    body = start(client, seed=5, population=40)
+    url = f"/api/evolutions/{body['id']}/steps"
+    shown = [i["id"] for i in body["shown"]]
+    for bad in (["not-shown"], [shown[0]], "x", [shown[1]] * 9, [7]):
+        response = client.post(url, json={"picks": [shown[0]], "rejects": bad})
+        assert response.status_code == 422, bad
+        assert response.get_json()["status"] == 422 and response.headers["Content-Type"] == "application/problem+json"
+    assert client.get(f"/api/evolutions/{body['id']}").get_json()["version"] == body["version"]  # nothing changed
+    marked = client.post(url, json={"picks": [shown[0]], "rejects": [shown[2], shown[5]]})
+    assert marked.status_code == 200, marked.get_json()
+    # The marks are remembered as the round's negative evidence, in the stored state.
+    from shapebreeder.storage import evolutions as store
+    with app.app_context():
+        from shapebreeder.api.context import database
+        record = store.load(database(), body["id"])
+    (last,) = record.state["guidance"]["rounds"][-1:]
+    genomes = {i["id"]: i["genome"] for i in body["shown"]}
+    assert len(last["rejected"]) == 2 and all(r in last["others"] for r in last["rejected"])
+    assert genomes[shown[2]] != genomes[shown[5]]
+    unmarked = start(client, seed=5, population=40)
+    plain = client.post(f"/api/evolutions/{unmarked['id']}/steps", json={"picks": [shown[0]]}).get_json()
+    assert [i["genome"] for i in plain["shown"]] != [i["genome"] for i in marked.get_json()["shown"]]
+
+
 def test_stale_version_is_409(client):
     body = start(client, seed=9, population=20)
     url = f"/api/evolutions/{body['id']}/steps"
