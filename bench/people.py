@@ -54,6 +54,17 @@ class Person:
         return order[:2] if len(order) > 1 and rng.random() < self.pair else order[:1]
 
 
+    def mark(self, distances: list[float], picked: list[int], rng: random.Random) -> list[int]:
+        """The cell marked "not like this": the farthest by the person's own
+        ``distances`` of those not picked (a random one on a slip)."""
+        rest = [k for k in range(len(distances)) if k not in picked]
+        if not rest:
+            return []
+        if rng.random() < self.slip:
+            return [rng.choice(rest)]
+        return [max(rest, key=lambda k: (distances[k], -k))]
+
+
 def _near(value: float) -> int:
     return min(range(len(TIMES)), key=lambda k: abs(TIMES[k] - value))
 

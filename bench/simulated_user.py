@@ -103,6 +103,9 @@ CONFIGS["guided unsimplified"] = ({}, STRATEGIES["guided"].with_(simplify=False)
 # The default with a cell between the pick and the pick before it in each nine
 # (issue 11: a way back for a person whose pick said little).
 CONFIGS["guided blend"] = ({}, STRATEGIES["guided"].with_(blend=0.5))
+# The default, with each person also marking the cell they like least "not like this".
+CONFIGS["guided marks"] = ({}, None)
+MARKING = {"guided marks"}
 ABLATION = ("paper", *(name for name, _ in _STEPS), "+population 300")
 DEFAULT_CONFIGS = ("paper", "guided")
 
@@ -180,10 +183,12 @@ def run(job: Job) -> dict:
         if k == job.picks:
             break
         choice = person.choose(perceived, user)
+        marked = person.mark(perceived, choice, user) if job.config in MARKING else []
         # Between requests the state lives only as JSON, as in the API.
         state = State.from_json(json.loads(json.dumps(state.to_json())))
         began = time.process_time()
-        state = step(state, [state.shown_ids[c] for c in choice], 1, model=mesh, strategy=strategy)
+        state = step(state, [state.shown_ids[c] for c in choice], 1, model=mesh, strategy=strategy,
+                     rejects=[state.shown_ids[c] for c in marked])
         seconds += time.process_time() - began
     best = validate_genome(state.shown[int(np.argmin(yardstick))].genome.to_json())
     return {
