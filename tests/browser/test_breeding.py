@@ -627,3 +627,36 @@ def test_fifty_generations_keep_programs_and_geometries_bounded(watched: Watched
     shown = {i["id"] for i in state(page)["shown"]}
     assert len(shown) == 9
     no_errors(watched)
+
+
+def test_a_cell_marked_not_like_this_goes_with_the_next_step(watched: Watched, live_server):
+    page = start(watched, live_server)
+    before = state(page)
+    ids = [individual["id"] for individual in before["shown"]]
+    marks = page.get_by_role("button", name=re.compile(r"^Not like this: cell \d$"))
+    assert marks.count() == 9
+    page.get_by_role("button", name="Not like this: cell 4").click()
+    assert state(page)["rejects"] == [ids[3]]
+    assert page.get_by_role("button", name="Not like this: cell 4").get_attribute("aria-pressed") == "true"
+    assert "rejected" in (page.locator(".cell").nth(3).get_attribute("class") or "")
+    # From the keyboard: V, then the cell's number; a marked cell picked loses its mark.
+    page.locator("#view").focus()
+    page.keyboard.press("v")
+    page.keyboard.press("7")
+    assert state(page)["rejects"] == [ids[3], ids[6]] and state(page)["picks"] == []
+    page.keyboard.press("7")  # without V first: a pick, which takes the mark away
+    assert state(page)["picks"] == [ids[6]] and state(page)["rejects"] == [ids[3]]
+    assert page.get_by_role("button", name="Not like this: cell 7").get_attribute("aria-pressed") == "false"
+    page.keyboard.press("1")
+    sent = step_requests(page)
+    page.keyboard.press("Enter")
+    after = wait_idle(page, 1)
+    assert sent == [{"picks": [ids[6], ids[0]], "rejects": [ids[3]], "generations": 1, "expected_version": 1}]
+    assert after["rejects"] == [] and not page.locator(".cell.rejected").count()
+    # The server kept the mark as the round's evidence (the API's own test reads the state).
+    assert after["picks"] == [ids[6], ids[0]]
+    page.keyboard.press("?")
+    dialog = page.get_by_role("dialog", name="Keyboard and mouse")
+    dialog.wait_for()
+    assert "not like this" in (dialog.text_content() or "")
+    no_errors(watched)

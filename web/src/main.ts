@@ -55,6 +55,7 @@ export interface TestHooks {
     latest: number | null;
     busy: string | null;
     picks: string[];
+    rejects: string[];
     shown: Array<{ id: string; text: string }>;
     solo: number | null;
     playing: boolean;
@@ -75,7 +76,7 @@ declare global {
 
 const api = new ApiClient();
 const status = new StatusBanner(byId('status'), () => breeding.dismissNotice());
-const overlays = new CellOverlays(byId('cells'), CELL_COUNT);
+const overlays = new CellOverlays(byId('cells'), CELL_COUNT, (cell) => breeding.toggleReject(cell));
 let grid: Grid;
 try {
   grid = new Grid(byId('view') as HTMLCanvasElement, overlays);
@@ -114,6 +115,7 @@ const hooks: TestHooks = {
       latest: state.evolution?.generation ?? null,
       busy: state.busy,
       picks: [...state.picks],
+      rejects: [...state.rejects],
       shown: state.shown.map((individual) => ({ id: String(individual.id), text: individual.text })),
       solo: grid.soloCell,
       playing: clock.playing,
@@ -211,6 +213,9 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
   if (state.shown !== previous.shown || state.picks !== previous.picks) {
     state.shown.forEach((individual, i) => overlays.setPicked(i, state.picks.includes(String(individual.id))));
   }
+  if (state.shown !== previous.shown || state.rejects !== previous.rejects) {
+    state.shown.forEach((individual, i) => overlays.setRejected(i, state.rejects.includes(String(individual.id))));
+  }
   if (state.evolution !== previous.evolution && state.evolution !== null) {
     const limit = Number(state.evolution.params['max_displacement']);
     if (Number.isFinite(limit) && limit > 0) grid.uniforms.sbMaxDisplacement.value = limit;
@@ -261,8 +266,20 @@ function onKey(event: KeyboardEvent): void {
   if (match === null) return;
   if (event.repeat && !REPEATABLE.has(match.command)) return;
   event.preventDefault();
+  // V arms the next cell number to mark "not like this" instead of picking.
+  const marking = markingArmed;
+  markingArmed = false;
+  if (marking && match.command === 'pick') return breeding.toggleReject(match.cell ?? 0);
+  if (match.command === 'reject') {
+    markingArmed = !marking;
+    if (markingArmed) status.info('Not like this: press the cell’s number (1–9).', { fadeAfterMs: INFO_NOTICE_MS });
+    else status.clear();
+    return;
+  }
   run(match.command, match.cell);
 }
+
+let markingArmed = false;
 
 const REPEATABLE = new Set<Command>([
   'orbitLeft', 'orbitRight', 'orbitUp', 'orbitDown', 'zoomIn', 'zoomOut',

@@ -222,9 +222,13 @@ export class ApiClient {
     return checkEvolution(await this.request('GET', evolutionPath(id)));
   }
 
-  /** Breed `generations` generations from `picks`; 409 unless at `expectedVersion` (when given). */
-  async step(id: string, picks: string[], generations = 1, expectedVersion?: number): Promise<Evolution> {
+  /**
+   * Breed `generations` generations from `picks`, steering away from `rejects` (cells
+   * marked "not like this"); 409 unless at `expectedVersion` (when given).
+   */
+  async step(id: string, picks: string[], generations = 1, expectedVersion?: number, rejects: string[] = []): Promise<Evolution> {
     const body: Record<string, unknown> = { picks, generations };
+    if (rejects.length > 0) body['rejects'] = rejects;
     if (expectedVersion !== undefined) body['expected_version'] = expectedVersion;
     return checkEvolution(await this.request('POST', `${evolutionPath(id)}/steps`, body));
   }

@@ -61,8 +61,8 @@ class FakeServer implements BreedingApi {
     return Object.keys(this.record(id).history).map(Number).sort((a, b) => a - b);
   }
 
-  async step(id: string, picks: string[], generations: number, expectedVersion?: number): Promise<Evolution> {
-    this.calls.push(`step ${id} ${picks.join(',')} ${generations} v${expectedVersion}`);
+  async step(id: string, picks: string[], generations: number, expectedVersion?: number, rejects: string[] = []): Promise<Evolution> {
+    this.calls.push(`step ${id} ${picks.join(',')} ${generations} v${expectedVersion}${rejects.length ? ` not ${rejects.join(',')}` : ''}`);
     if (this.gate !== null) await this.gate;
     this.check();
     const record = this.record(id);
@@ -155,6 +155,26 @@ describe('Breeding', () => {
     expect(breeding.state.viewing).toBe(1);
     expect(breeding.state.picks).toEqual([ids[0], ids[3]]);
     expect(breeding.state.shown.slice(0, 2).map((i) => String(i.id))).toEqual([ids[0], ids[3]]);
+  });
+
+  it('marks cells “not like this”, never a picked one, and sends the marks with the first request only', async () => {
+    const { server, breeding } = await started();
+    const ids = breeding.state.shown.map((i) => String(i.id));
+    breeding.togglePick(1);
+    breeding.toggleReject(4);
+    breeding.toggleReject(6);
+    breeding.toggleReject(6);
+    breeding.toggleReject(7);
+    expect(breeding.state.rejects).toEqual([ids[4], ids[7]]);
+    breeding.togglePick(7); // picking a marked cell takes its mark away
+    breeding.toggleReject(1); // and marking a picked one unpicks it
+    expect(breeding.state.picks).toEqual([ids[7]]);
+    expect(breeding.state.rejects).toEqual([ids[4], ids[1]]);
+    expect(await breeding.step(10)).toBe(true);
+    const steps = server.calls.filter((c) => c.startsWith('step'));
+    expect(steps[0]).toBe(`step e0 ${ids[7]} 1 v1 not ${ids[4]},${ids[1]}`);
+    expect(steps.slice(1).every((c) => !c.includes(' not '))).toBe(true);
+    expect(breeding.state.rejects).toEqual([]); // the marks were of the nine before
   });
 
   it('sends one step for two quick Next presses', async () => {

@@ -46,6 +46,8 @@ export interface BreedingState {
   shown: Individual[];
   /** Ids of the picked individuals, in the order they were picked. */
   picks: string[];
+  /** Ids of the cells on show marked "not like this" (never also picked). */
+  rejects: string[];
   busy: BusyKind | null;
   /** Generations done of a "Step generations" run. */
   progress: { done: number; total: number } | null;
@@ -61,7 +63,7 @@ export interface BreedingApi {
   getGeneration(id: string, number: number): Promise<Generation>;
   /** The generation numbers the history holds, oldest first (a many-generation step keeps its last only). */
   getGenerationNumbers(id: string): Promise<number[]>;
-  step(id: string, picks: string[], generations: number, expectedVersion?: number): Promise<Evolution>;
+  step(id: string, picks: string[], generations: number, expectedVersion?: number, rejects?: string[]): Promise<Evolution>;
   branch(id: string, generation: number): Promise<Evolution>;
 }
 
@@ -107,6 +109,7 @@ export class Breeding {
       viewing: 0,
       shown: [],
       picks: [],
+      rejects: [],
       busy: null,
       progress: null,
       cancelling: false,
@@ -152,7 +155,19 @@ export class Breeding {
     const id = String(individual.id);
     const next = picks.includes(id) ? picks.filter((p) => p !== id) : [...picks, id];
     this.memory.set(evolution.id, this.state.viewing, next);
-    this.store.setState({ picks: next, notice: null });
+    this.store.setState({ picks: next, rejects: this.state.rejects.filter((r) => r !== id), notice: null });
+  }
+
+  /** Mark or unmark cell `index` "not like this" (a picked cell is unpicked); ignored while a request runs. */
+  toggleReject(index: number): void {
+    const { shown, rejects, busy, evolution, picks } = this.state;
+    const individual = shown[index];
+    if (busy !== null || individual === undefined || evolution === null) return;
+    const id = String(individual.id);
+    const next = rejects.includes(id) ? rejects.filter((r) => r !== id) : [...rejects, id];
+    const unpicked = picks.filter((p) => p !== id);
+    if (unpicked.length !== picks.length) this.memory.set(evolution.id, this.state.viewing, unpicked);
+    this.store.setState({ rejects: next, picks: unpicked, notice: null });
   }
 
   /** Breed one generation from the picks. */
@@ -170,6 +185,7 @@ export class Breeding {
     if (whyNotBreed(state) !== null || state.evolution === null) return false;
     const total = Math.max(1, Math.min(MAX_STEP, Math.round(count)));
     const picks = [...state.picks];
+    const rejects = [...state.rejects];
     const chunk = chunkSize(total, generationsPerRequest(state.evolution));
     let evolution = state.evolution;
     let done = 0;
@@ -188,7 +204,8 @@ export class Breeding {
       }
       while (done < total && !(done > 0 && this.state.cancelling)) {
         const generations = Math.min(chunk, total - done);
-        evolution = await this.api.step(evolution.id, picks, generations, evolution.version);
+        // The marks are of the nine on show: they go with the first request only.
+        evolution = await this.api.step(evolution.id, picks, generations, evolution.version, done === 0 ? rejects : []);
         done += generations;
         if (total > 1) this.store.setState({ progress: { done, total } });
       }
@@ -282,13 +299,13 @@ export class Breeding {
 
   private showLatest(evolution: Evolution, picks: string[]): void {
     this.memory.set(evolution.id, evolution.generation, picks);
-    this.store.setState({ evolution, viewing: evolution.generation, shown: evolution.shown, picks });
+    this.store.setState({ evolution, viewing: evolution.generation, shown: evolution.shown, picks, rejects: [] });
   }
 
   private showPast(evolution: Evolution, past: Generation): void {
     const remembered = this.memory.get(evolution.id, past.number);
     const picks = (remembered ?? past.picks).filter((id) => past.shown.some((i) => String(i.id) === id));
-    this.store.setState({ evolution, viewing: past.number, shown: past.shown, picks });
+    this.store.setState({ evolution, viewing: past.number, shown: past.shown, picks, rejects: [] });
   }
 
   /**

@@ -1,5 +1,5 @@
-// The DOM over each cell: its number, a "picked" mark, the equation with a copy
-// button, a compile error or a note. Text goes in through textContent only:
+// The DOM over each cell: its number, a "picked" mark, a "not like this" toggle, the
+// equation with a copy button, a compile error or a note. Text goes in through textContent only:
 // equations are never HTML. The overlays let drags and clicks through to the canvas
 // except on the caption and its button.
 import type { Rect } from '../rendering/layout';
@@ -7,6 +7,7 @@ import type { Rect } from '../rendering/layout';
 interface CellElements {
   root: HTMLElement;
   badge: HTMLElement;
+  reject: HTMLButtonElement;
   footer: HTMLElement;
   caption: HTMLElement;
   copy: HTMLButtonElement;
@@ -19,7 +20,8 @@ const COPIED_MS = 1500;
 export class CellOverlays {
   private readonly cells: CellElements[] = [];
 
-  constructor(root: HTMLElement, count: number) {
+  /** `onReject(i)`: the person toggled cell i's "not like this" mark. */
+  constructor(root: HTMLElement, count: number, onReject: (index: number) => void = () => undefined) {
     for (let i = 0; i < count; i++) {
       const cell = element('div', 'cell');
       cell.dataset['cell'] = String(i);
@@ -29,6 +31,13 @@ export class CellOverlays {
       const badge = element('span', 'cell-badge');
       badge.textContent = 'picked';
       badge.hidden = true;
+      const reject = element('button', 'cell-reject') as HTMLButtonElement;
+      reject.type = 'button';
+      reject.textContent = '✕';
+      reject.title = 'Not like this (V, then the cell’s number): the next nine steer away from it';
+      reject.setAttribute('aria-label', `Not like this: cell ${i + 1}`);
+      reject.setAttribute('aria-pressed', 'false');
+      reject.addEventListener('click', () => onReject(i));
       const footer = element('div', 'cell-footer');
       footer.hidden = true;
       const caption = element('div', 'cell-caption');
@@ -50,9 +59,9 @@ export class CellOverlays {
       const note = element('div', 'cell-note');
       note.hidden = true;
       note.setAttribute('role', 'status');
-      cell.append(number, badge, footer, error, note);
+      cell.append(number, badge, reject, footer, error, note);
       root.append(cell);
-      this.cells.push({ root: cell, badge, footer, caption, copy, error, note });
+      this.cells.push({ root: cell, badge, reject, footer, caption, copy, error, note });
     }
   }
 
@@ -95,6 +104,14 @@ export class CellOverlays {
     if (cell === undefined) return;
     cell.root.classList.toggle('picked', picked);
     cell.badge.hidden = !picked;
+  }
+
+  /** Show cell `index` marked "not like this" (dimmed, its toggle pressed) or not. */
+  setRejected(index: number, rejected: boolean): void {
+    const cell = this.cells[index];
+    if (cell === undefined) return;
+    cell.root.classList.toggle('rejected', rejected);
+    cell.reject.setAttribute('aria-pressed', String(rejected));
   }
 
   /** Highlight the cell under the pointer (null: none). */

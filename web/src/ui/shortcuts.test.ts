@@ -58,7 +58,7 @@ describe('SHORTCUTS', () => {
 
   it('has a help row for every command', () => {
     const listed = new Set(SHORTCUTS.flatMap((s) => s.commands));
-    const all: Command[] = ['pick', 'solo', 'next', 'step', 'back', 'forward', 'start', 'playPause', 'timeBack',
+    const all: Command[] = ['pick', 'reject', 'solo', 'next', 'step', 'back', 'forward', 'start', 'playPause', 'timeBack',
       'timeForward', 'slower', 'faster', 'amplitudeDown', 'amplitudeUp', 'orbitLeft', 'orbitRight', 'orbitUp',
       'orbitDown', 'zoomIn', 'zoomOut', 'resetView', 'grid', 'help', 'save', 'exportShader', 'downloadMesh', 'gallery',
       'loadPerturbation', 'models', 'loadModel', 'shareModel'];

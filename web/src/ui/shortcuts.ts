@@ -5,6 +5,7 @@ import type { CollectionCommand } from './collection';
 
 export type Command =
   | 'pick'
+  | 'reject'
   | 'solo'
   | 'next'
   | 'step'
@@ -46,6 +47,12 @@ export interface Shortcut {
 /** What the help overlay lists; matchShortcut below is what the keys do (a test ties them). */
 export const SHORTCUTS: Shortcut[] = [
   { commands: ['pick'], keys: ['1', ' – ', '9'], does: 'Pick or unpick that cell', group: 'Breeding' },
+  {
+    commands: ['reject'],
+    keys: ['V'],
+    does: 'Then a cell’s number: mark it “not like this” (again: unmark); the next nine steer away from it',
+    group: 'Breeding',
+  },
   { commands: ['next'], keys: ['Enter'], does: 'Next generation, bred from the picks', group: 'Breeding' },
   { commands: ['step'], keys: ['Shift', ' + ', 'Enter'], does: 'Step the generations in the box', group: 'Breeding' },
   { commands: ['back'], keys: ['Backspace', ' or ', 'B'], does: 'Back to the previous generation', group: 'Breeding' },
@@ -114,6 +121,7 @@ const BY_KEY: Record<string, Command> = {
   m: 'models',
   o: 'loadModel',
   u: 'shareModel',
+  v: 'reject',
 };
 
 /** The parts of a KeyboardEvent that choose a command. */
