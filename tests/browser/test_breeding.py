@@ -264,6 +264,7 @@ def test_without_a_pick_breeding_is_disabled_and_says_why(watched: Watched, live
 def test_a_double_enter_sends_one_step(watched: Watched, live_server):
     page = start(watched, live_server)
     page.keyboard.press("1")
+    assert "away from the one marked not like this" in page.locator("#pick-hint").text_content()
     sent = step_requests(page)
     # Two presses in one task: the second comes while the first request runs.
     page.evaluate(
@@ -648,6 +649,7 @@ def test_a_cell_marked_not_like_this_goes_with_the_next_step(watched: Watched, l
     assert state(page)["picks"] == [ids[6]] and state(page)["rejects"] == [ids[3]]
     assert page.get_by_role("button", name="Not like this: cell 7").get_attribute("aria-pressed") == "false"
     page.keyboard.press("1")
+    assert "away from the one marked not like this" in page.locator("#pick-hint").text_content()
     sent = step_requests(page)
     page.keyboard.press("Enter")
     after = wait_idle(page, 1)

@@ -158,7 +158,9 @@ function hintFor(state: BreedingState, reason: string | null): string {
   if (state.busy !== null) return 'Working…';
   if (reason !== null) return reason;
   const n = state.picks.length;
-  return `${n} picked. Enter breeds the next nine from ${n === 1 ? 'it' : 'them'}; picks stay picked.`;
+  const marked = state.rejects.length;
+  const away = marked === 0 ? '' : `, away from the ${marked === 1 ? 'one' : marked} marked not like this`;
+  return `${n} picked. Enter breeds the next nine from ${n === 1 ? 'it' : 'them'}${away}; picks stay picked.`;
 }
 
 function byId(id: string): HTMLElement {
