@@ -284,7 +284,8 @@ class StepIn(Strict):
         min_length=1, max_length=9, description="ids of the picked individuals (of the nine shown)")
     rejects: list[Annotated[str, Field(max_length=64)]] = Field(
         default_factory=list, max_length=8,
-        description='ids of shown individuals marked "not like this" (not picked): the search steers away from them')
+        description='ids of shown individuals marked "not like this" (not picked): fitness "guided" '
+                    'steers away from them; the others ignore them')
     generations: Whole = Field(default=1, ge=1, le=1000, description="population × generations at most 200,000")
     expected_version: Whole | None = Field(default=None, ge=1, le=MAX_DB_ID,
                                            description="refuse with 409 unless the evolution is at this version")
