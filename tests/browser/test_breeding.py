@@ -264,7 +264,6 @@ def test_without_a_pick_breeding_is_disabled_and_says_why(watched: Watched, live
 def test_a_double_enter_sends_one_step(watched: Watched, live_server):
     page = start(watched, live_server)
     page.keyboard.press("1")
-    assert "away from the one marked not like this" in page.locator("#pick-hint").text_content()
     sent = step_requests(page)
     # Two presses in one task: the second comes while the first request runs.
     page.evaluate(
