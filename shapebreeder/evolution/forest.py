@@ -23,13 +23,16 @@ CONSTANT = "#"
 class Forest:
     """Nodes, their heights and sizes; add trees, read them back as nested arrays."""
 
-    __slots__ = ("nodes", "heights", "sizes", "_index")
+    __slots__ = ("nodes", "heights", "sizes", "_index", "constant_counts")
 
     def __init__(self) -> None:
         self.nodes: list[tuple] = []
         self.heights: list[int] = []
         self.sizes: list[int] = []
         self._index: dict[tuple, int] = {}
+        # Constant leaves under each node, filled as asked (operators.mut_constants):
+        # a node never changes, so a count stays true for the forest's life.
+        self.constant_counts: dict[int, int] = {}
 
     def __len__(self) -> int:
         return len(self.nodes)
@@ -41,6 +44,7 @@ class Forest:
         fresh.heights = self.heights.copy()
         fresh.sizes = self.sizes.copy()
         fresh._index = self._index.copy()
+        fresh.constant_counts = self.constant_counts.copy()
         return fresh
 
     def node(self, key: tuple) -> int:

@@ -143,7 +143,7 @@ def mut_constants(forest: Forest, root: int, sigma: float, rng: random.Random, d
     one always, by N(0, sigma * max(|c|, CONSTANT_STEP_FLOOR)).  Nothing but
     constants changes; a tree without constants is returned as it was."""
     nodes = forest.nodes
-    counts: dict[int, int] = {}
+    counts = forest.constant_counts  # shared by every mutation in the request
 
     def constants_in(ident: int) -> int:
         found = counts.get(ident)
