@@ -264,7 +264,9 @@ def step(
     state: State, picks: Sequence[str], generations: int = 1, model: Any = None, strategy: Strategy | None = None,
     rejects: Sequence[str] = (),
 ) -> State:
-    """Breed ``generations`` generations against the same ``picks`` (ids on show).
+    """Breed ``generations`` generations against the same ``picks`` (ids on show);
+    ``rejects`` (ids on show, not picked) are the cells marked "not like this",
+    remembered with the round as evidence against (guidance.py).
 
     Fitness is the distance to the nearest pick; picks (and seeds waiting to be
     shown) survive unchanged; the rest are bred by tournament selection, one-point
@@ -397,7 +399,9 @@ def _guidance(
     if not keep:
         return (size if strategy.fine_mutation else None), []
     others = tuple(state.members[index[i]] for i in state.shown_ids if i not in picks)
-    rejected = tuple(dict.fromkeys(state.members[index[i]] for i in rejects if state.members[index[i]] not in pick_members))
+    # A marked cell whose genome is also a pick's (two ids, one shape) is no evidence.
+    marked = (state.members[index[i]] for i in rejects)
+    rejected = tuple(dict.fromkeys(m for m in marked if m not in pick_members))
     rounds = (state.rounds + [Round(tuple(pick_members), others, rejected)])[-keep:]
     return (size if strategy.fine_mutation else None), rounds
 

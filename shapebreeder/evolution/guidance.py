@@ -7,7 +7,9 @@ a candidate c by how probable c is as T: the likelihood of every remembered
 round's choice were T = c (older rounds discounted: people change their minds),
 mixed with a SLIP chance of a random pick so that one slip of the hand costs a
 bounded amount, times a Gaussian prior around the latest picks whose width is
-the engine's step size.
+the engine's step size.  A cell marked "not like this" is read the same way,
+as the person's choice of the farthest of the cells not picked (the sign of
+the distances reversed): a candidate like it becomes improbable.
 
 Read as fitness, this is the paper's "distance to the pick" (the prior) plus
 "closer to what was picked than to what was passed over, in every round" (the

@@ -252,6 +252,9 @@ function showNotice(state: BreedingState): void {
   }
 }
 
+/** True after V: the next cell number marks that cell "not like this" instead of picking it. */
+let markingArmed = false;
+
 function onKey(event: KeyboardEvent): void {
   if (startDialog.isOpen || collection.isOpen) return;
   if (help.isOpen) {
@@ -278,8 +281,6 @@ function onKey(event: KeyboardEvent): void {
   }
   run(match.command, match.cell);
 }
-
-let markingArmed = false;
 
 const REPEATABLE = new Set<Command>([
   'orbitLeft', 'orbitRight', 'orbitUp', 'orbitDown', 'zoomIn', 'zoomOut',
