@@ -28,6 +28,7 @@ from .tree import Genome, Tree, format_constant
 # The line three.js needs after `#include <begin_vertex>` (transformed and
 # objectNormal are three's own names; the uniforms are declared by three_snippet).
 THREE_UNIFORMS = {"sbTime": 0.0, "sbAmplitude": 1.0, "sbMaxDisplacement": DEFAULT_MAX_DISPLACEMENT}
+_UNIFORM_DECLARATIONS = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
 THREE_INJECTION = "transformed += sb_displacement(transformed, objectNormal, sbTime, sbAmplitude, sbMaxDisplacement);"
 
 
@@ -227,8 +228,7 @@ def three_snippet(genome: Genome, bounds: Mapping[str, float] | None = None) -> 
     """Declarations to put before three.js's ``void main()`` (see THREE_INJECTION).
     ``bounds`` (x, y, z, t; see ``shared_expression``) only where the code runs
     within them: the app's grid, on its model and time loop, not an export."""
-    uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
-    return uniforms + displacement_function(genome, bounds)
+    return _UNIFORM_DECLARATIONS + displacement_function(genome, bounds)
 
 
 # --- the grid's split: what does not move with time, once per vertex ------------------
@@ -282,8 +282,7 @@ class Split:
     @property
     def snippet(self) -> str:
         """three_snippet's declarations, reading the terms from ``in vec4`` STATIC_ATTRIBUTE."""
-        uniforms = "".join(f"uniform float {name};\n" for name in THREE_UNIFORMS)
-        return (f"{uniforms}in vec4 {STATIC_ATTRIBUTE};\n{SPLIT_HELPERS}{self.frame_functions}\n"
+        return (f"{_UNIFORM_DECLARATIONS}in vec4 {STATIC_ATTRIBUTE};\n{SPLIT_HELPERS}{self.frame_functions}\n"
                 f"{displacement_body(self.genome)}\n")
 
 

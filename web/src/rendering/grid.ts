@@ -84,8 +84,8 @@ export class Grid {
   /** The model every cell shows, and per cell its copy with a time-free attribute (made when first needed). */
   private base: BufferGeometry | null = null;
   private cellGeometries: Array<{ geometry: BufferGeometry; values: BufferAttribute } | null> = [];
-  /** The GLSL each cell is drawn with: the split form, or the whole one. */
-  private cellGlsl: Array<string | null> = [];
+  /** The GLSL each cell is drawn with (the split form, or the whole one) and its program key, hashed once. */
+  private cellForms: Array<{ glsl: string; key: string } | null> = [];
   private readonly prepass: Prepass;
   /** Compile outcome per program key: null when it compiled, else the message. */
   private readonly programErrors = new Map<string, string | null>();
@@ -175,7 +175,7 @@ export class Grid {
       const individual = this.individuals[i];
       this.overlays.showCaption(i, individual?.text ?? null);
       const glsl = individual === undefined ? null : this.splitCell(i, individual) ?? this.wholeCell(i, individual);
-      this.cellGlsl[i] = glsl;
+      this.cellForms[i] = glsl === null ? null : { glsl, key: programKey(glsl) };
       mesh.material = glsl === null ? [] : createDisplacementMaterial(glsl, this.uniforms, this.quality.shading);
     });
     this.compileCells();
@@ -288,7 +288,7 @@ export class Grid {
       programs: this.renderer.info.programs?.length ?? 0,
       geometries: this.renderer.info.memory.geometries,
       models: new Set(this.meshes.map((mesh) => mesh.geometry.getAttribute('position'))).size,
-      split: this.cellGlsl.filter((glsl, i) => glsl !== null && glsl !== this.individuals[i]?.glsl).length,
+      split: this.cellForms.filter((form, i) => form !== null && form.glsl !== this.individuals[i]?.glsl).length,
       materials: [...new Set(this.meshes.flatMap((mesh) => (Array.isArray(mesh.material) ? [] : [mesh.material.type])))],
       quality: {
         ...this.quality,
@@ -304,21 +304,21 @@ export class Grid {
     this.meshes.forEach((mesh, i) => {
       const individual = this.individuals[i];
       if (individual === undefined) return this.overlays.showError(i, null);
-      let message = this.compileCell(mesh, this.cellGlsl[i]!, camera);
-      if (message !== null && this.cellGlsl[i] !== individual.glsl) {
+      let message = this.compileCell(mesh, this.cellForms[i]!.key, camera);
+      if (message !== null && this.cellForms[i]!.glsl !== individual.glsl) {
         // The split form failed where the whole may not: draw the whole.
         (mesh.material as Material).dispose();
-        this.cellGlsl[i] = this.wholeCell(i, individual);
-        mesh.material = createDisplacementMaterial(individual.glsl, this.uniforms, this.quality.shading);
-        message = this.compileCell(mesh, individual.glsl, camera);
+        const glsl = this.wholeCell(i, individual);
+        this.cellForms[i] = { glsl, key: programKey(glsl) };
+        mesh.material = createDisplacementMaterial(glsl, this.uniforms, this.quality.shading);
+        message = this.compileCell(mesh, this.cellForms[i]!.key, camera);
       }
       this.overlays.showError(i, message === null ? null : `This shader did not compile: ${message}`);
     });
   }
 
-  /** Compile `mesh`'s program (of `glsl`) once; null when it compiled, else the message. */
-  private compileCell(mesh: Mesh, glsl: string, camera: Camera): string | null {
-    const key = programKey(glsl);
+  /** Compile `mesh`'s program (program key `key`) once; null when it compiled, else the message. */
+  private compileCell(mesh: Mesh, key: string, camera: Camera): string | null {
     if (!this.programErrors.has(key)) {
       this.compilingKey = key;
       try {
@@ -338,7 +338,7 @@ export class Grid {
 
   /** Keep compile outcomes only for the programs on show, so the map stays small. */
   private forgetOldPrograms(): void {
-    const current = new Set(this.cellGlsl.flatMap((glsl) => (glsl === null ? [] : [programKey(glsl)])));
+    const current = new Set(this.cellForms.flatMap((form) => (form === null ? [] : [form.key])));
     for (const key of this.programErrors.keys()) if (!current.has(key)) this.programErrors.delete(key);
   }
 
@@ -356,8 +356,8 @@ export class Grid {
   }
 
   private drawable(index: number): boolean {
-    const glsl = this.cellGlsl[index];
-    return this.individuals[index] !== undefined && glsl !== null && glsl !== undefined && this.programErrors.get(programKey(glsl)) === null;
+    const form = this.cellForms[index];
+    return this.individuals[index] !== undefined && form !== null && form !== undefined && this.programErrors.get(form.key) === null;
   }
 
   private resizeIfNeeded(): void {
