@@ -103,6 +103,9 @@ CONFIGS["guided unsimplified"] = ({}, STRATEGIES["guided"].with_(simplify=False)
 # The default with a cell between the pick and the pick before it in each nine
 # (issue 11: a way back for a person whose pick said little).
 CONFIGS["guided blend"] = ({}, STRATEGIES["guided"].with_(blend=0.5))
+# The default at smaller populations (issue 12: a step's cost against what it buys).
+for _population in (150, 200):
+    CONFIGS[f"guided population {_population}"] = ({"population": _population}, None)
 # The default, with each person also marking the cell they like least "not like this".
 CONFIGS["guided marks"] = ({}, None)
 MARKING = {"guided marks"}

@@ -132,3 +132,20 @@ def test_a_short_run_reports_what_the_tables_need(bench, config):
     table = bench.table([result], ("model", "config"), orders, 3)
     assert f"| lowpoly | {config} | 1 |" in table
     assert "| lowpoly | hasty | 1 |" in bench.goals([result], orders, 3, config) or config == "paper"
+
+
+def test_perception_along_the_way_to_a_target(bench, viewer):
+    # bench/perception.py: on the straight way to the target the RMS people see
+    # the yardstick itself; the share people see the whole way at its end only.
+    spec = importlib.util.spec_from_file_location("perception", BENCH / "perception.py")
+    perception = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(perception)
+    genome = validate_genome({"mode": "uniform", "trees": [parse("0.8 * sin(x) + 0.5 * y")]})
+    along = perception.perceived_along(viewer, genome)
+    assert set(along) == {"loop", "glance", "still", "hasty"}
+    yardsticks = [1 - lam for lam in perception.LAMBDAS]
+    np.testing.assert_allclose(along["loop"], yardsticks, rtol=1e-4)
+    for person in ("still", "hasty"):
+        row = along[person]
+        assert row[0] == pytest.approx(1.0, abs=1e-2) and row[-1] < 0.5
+        assert all(a >= b - 1e-9 for a, b in zip(row, row[1:]))  # never further on the way
