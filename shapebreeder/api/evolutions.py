@@ -126,6 +126,12 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 def create(body: CreateEvolutionIn):
     model_id = body.params.model_id or DEFAULT_MODEL_ID
     params = engine.Params.from_json(body.params.engine_json())
+    cost = RELATIVE_COST.get(params.fitness, 1.0)
+    if params.population * cost > MAX_WORK_PER_REQUEST:
+        # Even one generation would hold a worker for minutes.
+        raise Problem(422, "Too much work for one request",
+                      f"fitness {params.fitness} takes a population of at most "
+                      f"{int(MAX_WORK_PER_REQUEST // cost)}, not {params.population}")
     model_store.get(database(), model_id)  # 404 for an unknown model, before any work
     seed = _seed_genome(body.seed_perturbation_id, body.seed_genome)
     mesh = _mesh_for(model_id)

@@ -7,7 +7,10 @@ pull the population towards each of them rather than towards their average.
   10 x 10 x 10 x 10 grid of x, y, z, t in [-10, 10];
 - ``model``: the same over the model's own vertices at t = 0, 1.5 and 3 (the grid
   when no model is given);
-- ``tree``: Zhang-Shasha tree edit distance (``zss``) between the trees.
+- ``tree``: Zhang-Shasha tree edit distance (``zss``) between the trees; past
+  EDIT_DISTANCE_NODES² (the product of the two trees' sizes) its lower bound from
+  the trees' labels, since Zhang-Shasha in Python takes seconds a pair of large
+  trees (6 s for two of 255 nodes) and a step would hold a worker for hours.
 """
 
 from __future__ import annotations
@@ -19,6 +22,9 @@ import zss
 
 from .behaviour import Behaviours, Member
 from .forest import CONSTANT, Forest
+
+# zss on two full binary trees of 31 nodes takes about 15 ms, of 63 about 170 ms.
+EDIT_DISTANCE_NODES = 32
 
 
 def nearest_pick(
@@ -61,13 +67,18 @@ def tree_distances(forest: Forest, members: Sequence[Member], picks: Sequence[Me
         return 1.0
 
     memo: dict[tuple[int, int], float] = {}
+    sizes = forest.sizes
 
     def edit(a: int, b: int) -> float:
         if a == b:
             return 0.0
         found = memo.get((a, b))
         if found is None:
-            found = memo[(a, b)] = float(zss.simple_distance(a, b, children, label, label_distance))
+            if sizes[a] * sizes[b] <= EDIT_DISTANCE_NODES**2:
+                found = float(zss.simple_distance(a, b, children, label, label_distance))
+            else:
+                found = label_bound(forest, a, b)
+            memo[(a, b)] = found
         return found
 
     cache: dict[Member, float] = {}
@@ -78,3 +89,19 @@ def tree_distances(forest: Forest, members: Sequence[Member], picks: Sequence[Me
             value = cache[member] = min(sum(edit(a, b) for a, b in zip(member, pick)) for pick in picks)
         out[index] = value
     return out
+
+
+def label_bound(forest: Forest, a: int, b: int) -> float:
+    """A lower bound of the edit distance between two trees, in time linear in
+    their sizes: half the L1 difference of their label counts (a rename changes
+    two counts by one, an insertion or a deletion one), constants one label."""
+    counts: dict[str, int] = {}
+    for root, sign in ((a, 1), (b, -1)):
+        stack = [root]
+        while stack:
+            key = forest.nodes[stack.pop()]
+            name = key[0]
+            counts[name] = counts.get(name, 0) + sign
+            if len(key) > 1 and name != CONSTANT:
+                stack.extend(key[1:])
+    return sum(abs(c) for c in counts.values()) / 2.0

@@ -107,7 +107,10 @@ STRATEGIES: dict[str, Strategy] = {
 # (measured at population 100-1,000 in bench/simulated_user.py's runs: fitting,
 # additive steps and the diverse showcase cost about four times its evaluation).
 # The API's work limit per request counts population x generations x this.
-RELATIVE_COST: dict[str, float] = {"guided": 5.0, "paper": 1.0, "model": 1.0, "tree": 1.0}
+# "tree": Zhang-Shasha in Python on trees near fitness.EDIT_DISTANCE_NODES costs
+# up to ~200 paper individuals each (a generation of full depth-5 trees at
+# population 100: 430 ms against the paper's 7 ms; near the cap, ~1.5 s).
+RELATIVE_COST: dict[str, float] = {"guided": 5.0, "paper": 1.0, "model": 1.0, "tree": 200.0}
 
 
 def strategy_for(fitness: str) -> Strategy:

@@ -18,6 +18,11 @@ def test_empty_body_starts_with_defaults(client):
     assert body["max_generations_per_step"] == 133
     assert start(client, population=1000, fitness="paper")["max_generations_per_step"] == 200
     assert start(client, population=100, fitness="paper")["max_generations_per_step"] == 1000
+    # Tree edit distance costs about 200 paper individuals each: one generation of
+    # a population past 1,000 would hold a worker for minutes, and is refused.
+    assert start(client, population=1000, fitness="tree")["max_generations_per_step"] == 1
+    refused = client.post("/api/evolutions", json={"params": {"population": 1001, "fitness": "tree"}})
+    assert refused.status_code == 422 and "at most 1000" in refused.get_json()["detail"]
     shown = body["shown"]
     assert len(shown) == 9 and len({i["id"] for i in shown}) == 9
     assert len({i["text"] for i in shown}) == 9

@@ -10,6 +10,7 @@ from shapebreeder.evolution import start, step
 from shapebreeder.evolution.behaviour import Behaviours
 from shapebreeder.evolution.deap_trees import TreeConverter
 from shapebreeder.evolution.fitness import nearest_pick, tree_distances
+from shapebreeder.evolution.forest import CONSTANT
 from shapebreeder.evolution.forest import Forest
 from shapebreeder.evolution.operators import gen_half_and_half
 from shapebreeder.evolution.samples import MAX_MODEL_SAMPLES, model_samples, paper_grid
@@ -92,6 +93,38 @@ def test_tree_edit_distance():
     assert distances.tolist() == [1.0, 0.0, 1.0, 2.0]
     # Nudging a constant costs its change, capped at 1.
     assert tree_distances(forest, [(half,)], [(near,)]).tolist() == [0.25]
+
+
+def test_large_trees_are_compared_by_a_lower_bound_of_their_edit_distance():
+    # Zhang-Shasha in Python takes seconds a pair of trees of a few hundred nodes:
+    # past EDIT_DISTANCE_NODES squared, the distance is half the L1 difference of
+    # the trees' label counts, a lower bound of the edit distance.
+
+    import zss
+
+    from shapebreeder.evolution.fitness import EDIT_DISTANCE_NODES, label_bound
+
+    rng = random.Random(5)
+
+    def full(height):
+        if height == 0:
+            return rng.choice(["x", "y", "z", "t", round(rng.uniform(-1, 1), 2)])
+        return [rng.choice(["add", "mul", "sub", "div"]), full(height - 1), full(height - 1)]
+
+    forest = Forest()
+    a, b = forest.add(full(5)), forest.add(full(5))  # 63 nodes each: over the cap
+    assert forest.sizes[a] * forest.sizes[b] > EDIT_DISTANCE_NODES**2
+    bound = label_bound(forest, a, b)
+    assert tree_distances(forest, [(a,)], [(b,)]).tolist() == [bound]
+    nodes = forest.nodes
+
+    def children(ident):
+        key = nodes[ident]
+        return [] if len(key) == 1 or key[0] == CONSTANT else list(key[1:])
+
+    exact = zss.simple_distance(a, b, children, lambda i: nodes[i][0], lambda p, q: 0.0 if p == q else 1.0)
+    assert 0 < bound <= exact
+    assert label_bound(forest, a, a) == 0.0
 
 
 @pytest.mark.parametrize("method", ["paper", "model", "tree"])
