@@ -9,6 +9,7 @@ from flask import current_app
 from ..meshes import Mesh, fitness_mesh
 from ..storage import models as model_store
 from ..storage.db import Database
+from ..storage.errors import NotFound
 
 MESH_CACHE_SIZE = 8
 
@@ -21,10 +22,14 @@ def model_mesh(model_id: str) -> Mesh:
     """The model's normalised vertices (at most 10,000), for fitness and normals.
 
     Stored models never change (they are only deleted), so a small per-process cache
-    of their parsed form holds nothing that could go stale.
+    keeps their parsed form; whether the model still exists is asked of the database
+    each time (one lookup by key), so every worker answers alike after a delete.
     """
     cache: OrderedDict[str, Mesh] = current_app.extensions.setdefault("shapebreeder.meshes", OrderedDict())
     mesh = cache.get(model_id)
+    if mesh is not None and not model_store.exists(database(), model_id):
+        del cache[model_id]
+        raise NotFound("model", model_id)
     if mesh is None:
         row = model_store.get(database(), model_id)
         mesh = fitness_mesh(row.geometry)

@@ -14,6 +14,7 @@ from ..expr.simplify import simplify_genome
 from ..expr.tree import Genome, validate_genome
 from ..meshes import normalisation, parse_model
 from ..storage import models as model_store
+from ..storage.errors import NotFound
 from ..storage.samples import DEFAULT_MODEL_ID
 from .context import database
 from .endpoints import endpoint
@@ -37,6 +38,8 @@ def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
         centre, scale = normalisation(parse_model(json.loads(model_store.get(database(), model_id).geometry)))
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
     else:
+        if not model_store.exists(database(), model_id):  # a 404 whatever the target, as for the engines'
+            raise NotFound("model", model_id)
         code = glsl.TARGETS[target](genome)
     return ShaderOut(target=target, filename=SHADER_FILES[target], code=code)
 

@@ -69,7 +69,7 @@ def upload(body: ModelIn):
 
 
 @endpoint(bp, "DELETE", "/models/<token:model_id>", "Delete a model with its owner token (Authorization: Bearer)",
-          status=204, errors=(403, 404), owner_token=True)
+          status=204, errors=(403, 404, 409), owner_token=True)
 def delete_model(model_id: str):
     if not store.delete(database(), model_id, bearer_token()):
         raise Problem(403, "Forbidden", "only the owner token given when the model was shared can delete it")

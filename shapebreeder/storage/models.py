@@ -5,10 +5,10 @@ from __future__ import annotations
 from sqlalchemy import func, select
 
 from .db import Database
-from .errors import NotFound
+from .errors import Conflict, NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
-from .tables import Model
-from .tokens import delete_owned, hash_token, new_id, new_token
+from .tables import Evolution, Model, Perturbation
+from .tokens import hash_token, new_id, new_token, token_matches
 
 
 # Everything but the geometry (megabytes for a sample): a list shows summaries.
@@ -46,6 +46,26 @@ def add(database: Database, name: str, geometry_text: str, vertex_count: int) ->
     return row, token
 
 
+def exists(database: Database, model_id: str) -> bool:
+    with database.session() as session:
+        return session.scalar(select(Model.id).where(Model.id == model_id)) is not None
+
+
 def delete(database: Database, model_id: str, token: str | None) -> bool:
-    """Delete if ``token`` owns it; False when it does not (samples have no owner)."""
-    return delete_owned(database, Model, "model", model_id, token)
+    """Delete if ``token`` owns it; False when it does not (samples have no owner).
+
+    A model that an evolution or a gallery entry is on is not deleted (Conflict):
+    others' runs and saved shapes would lose the model they deform."""
+    with database.session(write=True) as session:
+        row = session.get(Model, model_id)
+        if row is None:
+            raise NotFound("model", model_id)
+        if not token_matches(token, row.owner_token_hash):
+            return False
+        evolutions = session.scalar(select(func.count()).select_from(Evolution).where(Evolution.model_id == model_id))
+        saved = session.scalar(select(func.count()).select_from(Perturbation).where(Perturbation.model_id == model_id))
+        if evolutions or saved:
+            raise Conflict(f"model {model_id!r} is in use by {evolutions} evolution(s) and {saved} gallery "
+                           "entr(y/ies); it stays so that they keep their shape")
+        session.delete(row)
+        return True

@@ -46,6 +46,28 @@ def test_upload_then_delete_only_with_token(client):
     assert client.get(f"/api/models/{model_id}").status_code == 404
 
 
+def test_a_model_in_use_is_not_deleted(client):
+    # Others' evolutions and saved shapes deform it: a 409 that changes nothing,
+    # and an unused model deleted is gone for every request (the mesh cache asks).
+    created = client.post("/api/models", json={"name": "tetra", "model": CUBE}).get_json()
+    owner = {"Authorization": f"Bearer {created['owner_token']}"}
+    evolution = client.post("/api/evolutions", json={"params": {"model_id": created["id"], "population": 30}})
+    assert evolution.status_code == 201, evolution.get_json()
+    refused = client.delete(f"/api/models/{created['id']}", headers=owner)
+    assert refused.status_code == 409 and "in use by 1 evolution" in refused.get_json()["detail"]
+    assert client.get(f"/api/models/{created['id']}").status_code == 200
+    assert client.get(f"/api/evolutions/{evolution.get_json()['id']}").status_code == 200
+
+    unused = client.post("/api/models", json={"name": "tetra", "model": CUBE}).get_json()
+    shader = {"genome": {"mode": "uniform", "trees": [["sin", "x"]]}, "model": unused["id"]}
+    assert client.post("/api/shaders", json={**shader, "target": "unity"}).status_code == 200
+    gone = client.delete(f"/api/models/{unused['id']}", headers={"Authorization": f"Bearer {unused['owner_token']}"})
+    assert gone.status_code == 204
+    for target in ("unity", "three", "glsl", "godot"):
+        assert client.post("/api/shaders", json={**shader, "target": target}).status_code == 404, target
+    assert client.post("/api/evolutions", json={"params": {"model_id": unused["id"]}}).status_code == 404
+
+
 def test_samples_cannot_be_deleted(client):
     assert client.delete("/api/models/human", headers={"Authorization": "Bearer x"}).status_code == 403
 
