@@ -168,10 +168,36 @@ def parse_model(raw: Any) -> Mesh:
     return Mesh(vertices, normals, faces)
 
 
+# WebGL draws in float32 (24 bits): past this ratio of distance from the origin to
+# extent, a model's detail is lost to rounding before it is centred (at 10^4, steps of
+# about 1/1000 of its size; the browser would draw it faceted or flat).
+MAX_OFFSET_TO_EXTENT = 1e4
+# The browser computes normals from products of coordinates into float32 arrays: past
+# about 1.8e19 those overflow to infinity and the model's box turns NaN.
+MAX_COORDINATE = 1e18
+
+
 def require_surface(mesh: Mesh) -> None:
     """Refuse a model there is nothing of to see or deform: every vertex at one
     point (each displacement then moves it whole, and the showcase finds no live
-    shape to show), or no triangle with any area (nothing is drawn)."""
+    shape to show), or no triangle with any area (nothing is drawn); and one the
+    browser cannot draw as the server measures it: vertices no triangle uses (they
+    would stretch the bounding box everything is normalised by), coordinates past
+    float32, or a model so far from the origin for its size that float32 loses its
+    detail."""
+    used = np.unique(mesh.faces) if len(mesh.faces) else np.zeros(0, dtype=np.int64)
+    unused = mesh.vertex_count - len(used)
+    if unused:
+        raise InvalidModel(f"{unused:,} of its {mesh.vertex_count:,} vertices are used by no triangle: remove them "
+                           "(they would stretch the box the model is centred and scaled by)")
+    far = float(np.abs(mesh.vertices).max(initial=0.0))
+    if not far <= MAX_COORDINATE:
+        raise InvalidModel(f"a coordinate is {far:.3g}, beyond ±{MAX_COORDINATE:.0e}: the browser's float32 "
+                           "arithmetic on it overflows; scale the model down first")
+    extent = float(np.ptp(mesh.vertices, axis=0).max()) if mesh.vertex_count else 0.0
+    if extent > 0 and far / extent > MAX_OFFSET_TO_EXTENT:
+        raise InvalidModel(f"the model is {far:.3g} units from the origin but only {extent:.3g} across: in float32, "
+                           "what WebGL draws with, its detail would be lost; centre it at the origin first")
     # Measured once normalised, so neither a tiny nor a huge model under- or overflows.
     centre, scale = normalisation(mesh)
     vertices = (mesh.vertices - np.array(centre)) * scale

@@ -102,10 +102,19 @@ def test_bad_models_are_refused_and_nothing_is_stored(client):
     assert "one point" in client.post("/api/models", json={"name": "p", "model": cases[-3]}).get_json()["detail"]
     assert "no surface" in client.post("/api/models", json={"name": "l", "model": cases[-2]}).get_json()["detail"]
     # A tiny model and a huge one still have a surface.
-    for scale in (1e-30, 1e30):
+    for scale in (1e-30, 1e15):
         model = _with_position([scale * v for v in (0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)])
         assert client.post("/api/models", json={"name": "s", "model": model}).status_code == 201
         before += 1
+    # What the browser cannot draw as the server measures it (found from outside: a
+    # vertex no triangle uses stretched the box, and a run showed fewer than nine;
+    # the page could not load the others): refused, saying why.
+    tetra = [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1]
+    for model, why in ((_with_position(tetra + [1e6, 1e6, 1e6]), "used by no triangle"),
+                       (_with_position([1e30 * v for v in tetra]), "beyond"),
+                       (_with_position([1000 + 1e-6 * v for v in tetra]), "from the origin")):
+        refused = client.post("/api/models", json={"name": "far", "model": model})
+        assert refused.status_code == 422 and why in refused.get_json()["detail"], refused.get_json()
     nan = client.post("/api/models", data='{"name":"n","model":' + json.dumps(CUBE).replace('"array": [0, 0, 0', '"array": [NaN, 0, 0') + "}",
                       content_type="application/json")
     assert nan.status_code == 422 and "finite" in nan.get_json()["detail"]

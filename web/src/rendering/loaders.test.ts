@@ -1,6 +1,6 @@
 import { Bone, BoxGeometry, BufferAttribute, BufferGeometry, Group, Mesh, Skeleton, SkinnedMesh, SphereGeometry, Uint16BufferAttribute, Vector3 } from 'three';
 import { describe, expect, it } from 'vitest';
-import { ModelFileError, WELD_TOLERANCE, formatOf, parseModel, preparedGeometry } from './loaders';
+import { ModelFileError, WELD_TOLERANCE, formatOf, objText, parseModel, preparedGeometry } from './loaders';
 import { modelJson, whyNotShareable } from '../data/modelJson';
 import { MODEL_EXTENT, geometryFromJson } from './models';
 import { PROCEDURAL_MODELS, proceduralGeometry } from './procedural';
@@ -96,6 +96,27 @@ describe('preparedGeometry', () => {
     expect(WELD_TOLERANCE).toBeLessThan(1e-3);
   });
 
+  it('leaves out vertices no triangle uses, which would stretch the box it is normalised by', () => {
+    // Found from outside: one stray vertex far away made the model a speck.
+    const geometry = new BufferGeometry();
+    geometry.setAttribute('position', new BufferAttribute(new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0, 1e6, 1e6, 1e6, 0, 0, 1]), 3));
+    geometry.setIndex([0, 1, 2, 0, 1, 4, 0, 2, 4, 1, 2, 4]);
+    const prepared = preparedGeometry(geometry);
+    expect(prepared.getAttribute('position').count).toBe(4);
+    expect(Math.max(...size(prepared).toArray())).toBeCloseTo(MODEL_EXTENT, 5);
+  });
+
+  it.each([
+    ['far from the origin for its size', 1000, 1e-2, /from the origin/],
+    ['too large for float32 arithmetic', 0, 1e30, /beyond/],
+  ])('refuses a model %s', (_, offset, scale, message) => {
+    const geometry = new BufferGeometry();
+    const corners = [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1].map((v) => offset + scale * v);
+    geometry.setAttribute('position', new BufferAttribute(new Float32Array(corners), 3));
+    geometry.setIndex([0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3]);
+    expect(() => preparedGeometry(geometry)).toThrow(message);
+  });
+
   it.each([
     ['points only', () => new Group().add(new Mesh(new BufferGeometry()))],
     ['a flat dot', () => new Mesh(dot())],
@@ -119,6 +140,13 @@ describe('parseModel', () => {
     const box = new BoxGeometry(1, 2, 3);
     expect(preparedGeometry(await parseModel(JSON.stringify(box.toJSON()), 'json')).getAttribute('position').count).toBe(8);
     expect(preparedGeometry(await parseModel(JSON.stringify(new Mesh(box).toJSON()), 'json')).getAttribute('position').count).toBe(8);
+  });
+
+  it('reads OBJ comments after a statement, and names a face’s missing vertex', async () => {
+    const obj = 'v 0 0 0 # origin\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3 # base\nf -4 -3 -1\nf 1 3 4\nf 2 3 4\n';
+    expect(preparedGeometry(await parseModel(obj, 'obj')).getAttribute('position').count).toBe(4);
+    expect(() => objText('v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n')).toThrow(/line 4 names vertex 9, but 3 vertices come before it/);
+    expect(() => objText('v 0 0 0\nf 1 2 -3\n')).toThrow(ModelFileError);
   });
 
   it('explains JSON that is not a three.js model', async () => {

@@ -26,6 +26,10 @@ export const MAX_VERTICES = 2_000_000;
  * seams of UV and normal splits without merging real detail.
  */
 export const WELD_TOLERANCE = 1e-4;
+// The server's limits (shapebreeder/meshes.py): float32 loses a model's detail past
+// this ratio of its distance from the origin to its size, and products overflow past this.
+const MAX_OFFSET_TO_EXTENT = 1e4;
+const MAX_COORDINATE = 1e18;
 /** A glTF that takes longer than this to decode is given up on (a Draco worker can hang). */
 const PARSE_TIMEOUT_MS = 120_000;
 
@@ -103,7 +107,8 @@ export async function parseModel(data: string | ArrayBuffer, format: ModelFormat
       return parseThreeJson(typeof data === 'string' ? data : new TextDecoder().decode(data));
     case 'obj': {
       const { OBJLoader } = await import('three/addons/loaders/OBJLoader.js');
-      return new OBJLoader().parse(typeof data === 'string' ? data : new TextDecoder().decode(data));
+      const text = objText(typeof data === 'string' ? data : new TextDecoder().decode(data));
+      return new OBJLoader().parse(text);
     }
     case 'stl': {
       const { STLLoader } = await import('three/addons/loaders/STLLoader.js');
@@ -219,17 +224,20 @@ export function preparedGeometry(root: Object3D | BufferGeometry): BufferGeometr
   const merged = parts.length === 1 ? (parts[0] as BufferGeometry) : mergeGeometries(parts, false);
   if (merged === null) throw new ModelFileError('its meshes could not be merged.');
   if (parts.length > 1) for (const part of parts) part.dispose();
-  const position = merged.getAttribute('position');
+  const used = usedOnly(merged);
+  if (used !== merged) merged.dispose();
+  const position = used.getAttribute('position');
   for (let i = 0; i < position.array.length; i++) {
     if (!Number.isFinite(position.array[i])) throw new ModelFileError('it has a vertex that is not a finite number.');
   }
+  requireDrawable(used);
   try {
-    normaliseGeometry(merged);
+    normaliseGeometry(used);
   } catch (error) {
     throw new ModelFileError(`${messageOf(error).replace(/^The model/, 'it')}.`);
   }
-  const welded = mergeVertices(merged, WELD_TOLERANCE);
-  merged.dispose();
+  const welded = mergeVertices(used, WELD_TOLERANCE);
+  used.dispose();
   if (!hasArea(welded)) throw new ModelFileError('its triangles have no area (every one is a line or a point).');
   if (welded.getAttribute('position').count > MAX_VERTICES) {
     throw new ModelFileError(`it has ${welded.getAttribute('position').count.toLocaleString('en')} vertices; this page shows at most ${MAX_VERTICES.toLocaleString('en')}.`);
@@ -238,6 +246,81 @@ export function preparedGeometry(root: Object3D | BufferGeometry): BufferGeometr
   welded.computeBoundingBox();
   welded.computeBoundingSphere();
   return welded;
+}
+
+/**
+ * `geometry` with only the vertices some triangle uses (itself if it has no other):
+ * a stray vertex would stretch the box the model is centred and scaled by, and the
+ * server refuses one (meshes.require_surface).
+ */
+function usedOnly(geometry: BufferGeometry): BufferGeometry {
+  const index = geometry.getIndex();
+  const position = geometry.getAttribute('position');
+  if (index === null) return geometry;
+  const renumbered = new Int32Array(position.count).fill(-1);
+  for (let i = 0; i < index.count; i++) renumbered[index.getX(i)] = 0;
+  let used = 0;
+  for (let v = 0; v < position.count; v++) if (renumbered[v] === 0) renumbered[v] = used++;
+  if (used === position.count) return geometry;
+  const positions = new Float32Array(used * 3);
+  for (let v = 0; v < position.count; v++) {
+    const at = renumbered[v] as number;
+    if (at < 0) continue;
+    positions[3 * at] = position.getX(v);
+    positions[3 * at + 1] = position.getY(v);
+    positions[3 * at + 2] = position.getZ(v);
+  }
+  const indices = used > 65535 ? new Uint32Array(index.count) : new Uint16Array(index.count);
+  for (let i = 0; i < index.count; i++) indices[i] = renumbered[index.getX(i)] as number;
+  const out = new BufferGeometry();
+  out.setAttribute('position', new BufferAttribute(positions, 3));
+  out.setIndex(new BufferAttribute(indices, 1));
+  return out;
+}
+
+/**
+ * Refuse what float32, which WebGL and the file's own loader hold positions in,
+ * cannot draw as the server measures it (the same limits as meshes.require_surface):
+ * coordinates whose products overflow, or a model so far from the origin for its
+ * size that rounding has already taken its detail.
+ */
+function requireDrawable(geometry: BufferGeometry): void {
+  geometry.computeBoundingBox();
+  const box = geometry.boundingBox;
+  if (box === null || box.isEmpty()) return; // normaliseGeometry says why
+  const far = Math.max(...box.min.toArray().map(Math.abs), ...box.max.toArray().map(Math.abs));
+  const size = box.getSize(new Vector3());
+  const extent = Math.max(size.x, size.y, size.z);
+  if (far > MAX_COORDINATE) {
+    throw new ModelFileError(`a coordinate is ${far.toPrecision(3)}, beyond ±1e18: arithmetic on it overflows; scale the model down first.`);
+  }
+  if (extent > 0 && far / extent > MAX_OFFSET_TO_EXTENT) {
+    throw new ModelFileError(`it is ${far.toPrecision(3)} units from the origin but only ${extent.toPrecision(3)} across: in float32 its detail is lost; centre it at the origin first.`);
+  }
+}
+
+/**
+ * OBJ text as three's OBJLoader reads it: comments after a statement removed (it
+ * would read `f 1 2 3 # top` as a face with a vertex "#"), and a face that names a
+ * vertex not defined before it refused with that said (OBJLoader would give NaN).
+ */
+export function objText(text: string): string {
+  const lines = text.replace(/#[^\n]*/g, '').split('\n');
+  let vertices = 0;
+  for (let n = 0; n < lines.length; n++) {
+    const words = (lines[n] as string).trim().split(/\s+/);
+    if (words[0] === 'v') vertices++;
+    else if (words[0] === 'f') {
+      for (const word of words.slice(1)) {
+        const number = Number.parseInt(word.split('/')[0] as string, 10);
+        const at = number < 0 ? vertices + number + 1 : number;
+        if (!Number.isInteger(number) || number === 0 || at < 1 || at > vertices) {
+          throw new ModelFileError(`line ${n + 1} names vertex ${word.split('/')[0]}, but ${vertices} vertices come before it.`);
+        }
+      }
+    }
+  }
+  return lines.join('\n');
 }
 
 /** Each mesh's triangles under `root`, as positions-only indexed geometries in world space. */
