@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import zlib
 from datetime import timezone
 
 from flask import Blueprint, Response, url_for
@@ -63,11 +64,42 @@ def _decode_thumbnail(text: str | None) -> bytes | None:
         data = base64.b64decode(text, validate=True)
     except (binascii.Error, ValueError):
         raise Problem(422, "Invalid thumbnail", "thumbnail is not valid base64") from None
-    if not data.startswith(PNG_SIGNATURE):
-        raise Problem(422, "Invalid thumbnail", "thumbnail is not a PNG image")
     if len(data) > MAX_THUMBNAIL_BYTES:
         raise Problem(413, "Thumbnail too large", f"thumbnail must be at most {MAX_THUMBNAIL_BYTES // 1024} KiB")
+    why = _not_png(data)
+    if why is not None:
+        raise Problem(422, "Invalid thumbnail", f"thumbnail is not a PNG image: {why}")
     return data
+
+
+def _not_png(data: bytes) -> str | None:
+    """Why ``data`` is not a whole PNG file (None if it is): the signature, then
+    chunks each with its CRC, IHDR first and of a sane size, IEND last. It is
+    served as image/png and cached for good, so junk behind a signature is refused."""
+    if not data.startswith(PNG_SIGNATURE):
+        return "no PNG signature"
+    at, first = len(PNG_SIGNATURE), True
+    while at < len(data):
+        if at + 12 > len(data):
+            return "a chunk is cut short"
+        length = int.from_bytes(data[at : at + 4], "big")
+        kind = data[at + 4 : at + 8]
+        end = at + 12 + length
+        if end > len(data):
+            return "a chunk is cut short"
+        if zlib.crc32(data[at + 4 : end - 4]) != int.from_bytes(data[end - 4 : end], "big"):
+            return f"the {kind.decode('latin-1')!r} chunk's checksum is wrong"
+        if first:
+            if kind != b"IHDR" or length != 13:
+                return "it does not begin with an image header (IHDR)"
+            width, height = int.from_bytes(data[at + 8 : at + 12], "big"), int.from_bytes(data[at + 12 : at + 16], "big")
+            if not (0 < width <= 4096 and 0 < height <= 4096):
+                return f"{width} x {height} pixels (at most 4096 a side)"
+            first = False
+        if kind == b"IEND":
+            return None if end == len(data) else "data after its end (IEND)"
+        at = end
+    return "it has no end (IEND)"
 
 
 def _out(row, has_thumbnail: bool) -> dict:

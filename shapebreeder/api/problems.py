@@ -98,6 +98,9 @@ def register_error_handlers(app: Flask) -> None:
         detail = error.description or error.name
         if error.code == 404 and request.path.startswith("/api/"):
             detail = "no such API endpoint"
+        limit = app.config.get("MAX_CONTENT_LENGTH")
+        if error.code == 413 and limit:  # Werkzeug's own text does not say the limit
+            detail = f"the request body is too large: this server takes at most {limit / 2**20:.0f} MiB"
         response = problem_response(error.code or 500, error.name, detail)
         for name, value in error.get_headers():  # Allow on a 405, Retry-After on a 429
             if name.lower() not in ("content-type", "content-length"):

@@ -33,10 +33,15 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+# Format characters that writing needs: the zero-width non-joiner and joiner (Persian,
+# Indic scripts, emoji sequences such as a family). Bidi overrides stay refused.
+JOINERS = "\u200c\u200d"
+
+
 def clean_label(value: str, field: str) -> str:
     """Trim a name or note; refuse control characters (they hide text in a gallery)."""
     value = unicodedata.normalize("NFC", value).strip()
-    if any(unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co") and c not in "\n\t" for c in value):
+    if any(unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co") and c not in "\n\t" + JOINERS for c in value):
         raise ValueError(f"{field} must not contain control characters")
     return value
 
@@ -48,17 +53,19 @@ def _label(field: str, max_length: int, blank_ok: bool = False):
             raise ValueError(f"{field} must not be blank")
         # NFC can lengthen a string (U+0958 becomes two code points): check again.
         if len(value) > max_length:
-            raise ValueError(f"{field} must be at most {max_length} characters")
+            raise ValueError(f"{field} must be at most {max_length} characters "
+                             f"(it is {len(value)} in Unicode's composed form, NFC)")
         return value
 
     return AfterValidator(check)
 
 
 def _printable(value: str) -> str:
-    """Query text: no control characters or lone surrogates (no database stores them)."""
+    """Query text: no control characters or lone surrogates (no database stores them),
+    in the composed form (NFC) names and notes are stored in, so "e" + U+0301 finds "é"."""
     if any(unicodedata.category(c) in ("Cc", "Cs") for c in value):
         raise ValueError("must not contain control characters")
-    return value
+    return unicodedata.normalize("NFC", value)
 
 
 def _whole(value: Any) -> Any:

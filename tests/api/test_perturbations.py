@@ -95,6 +95,11 @@ def test_delete_only_with_owner_token(client):
         ({"name": "ok", "genome": {"mode": "axes", "trees": ["x"]}}, 422),
         ({"name": "ok", "genome": GENOME, "thumbnail": "data:image/png;base64,AAAA"}, 422),
         ({"name": "ok", "genome": GENOME, "thumbnail": "not base64 !!"}, 422),
+        # A PNG signature with junk behind it (found from outside: it was served as image/png).
+        ({"name": "ok", "genome": GENOME,
+          "thumbnail": base64.b64encode(b"\x89PNG\r\n\x1a\njunk").decode()}, 422),
+        ({"name": "ok", "genome": GENOME, "thumbnail": tiny_png()[:-8] + "AAAAAA=="}, 422),
+        ({"name": "bidi \u202e override", "genome": GENOME}, 422),
         ({"name": "ok", "genome": GENOME, "model_id": "no-such-model"}, 404),
     ],
 )
@@ -103,6 +108,17 @@ def test_bad_saves_change_nothing(client, body, status):
     assert response.status_code == status, response.get_json()
     assert response.mimetype == "application/problem+json"
     assert client.get("/api/perturbations").get_json()["total"] == 0
+
+
+def test_names_keep_joiners_and_search_finds_either_form_of_an_accent(client):
+    # Found from outside: the family emoji and Persian need U+200D and U+200C, and
+    # "e" + U+0301 found nothing although names are stored composed (NFC).
+    family = save(client, "\U0001F468\u200d\U0001F469\u200d\U0001F467 \u0645\u06cc\u200c\u062e\u0648\u0627\u0647\u0645")
+    assert "\u200d" in family["name"] and "\u200c" in family["name"]
+    save(client, "e\u0301cole")
+    for query in ("e\u0301cole", "\u00e9cole"):
+        found = client.get("/api/perturbations", query_string={"q": query}).get_json()
+        assert [i["name"] for i in found["items"]] == ["\u00e9cole"], query
 
 
 def test_xss_name_is_stored_as_text(client):
