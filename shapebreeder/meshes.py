@@ -182,9 +182,9 @@ def require_surface(mesh: Mesh) -> None:
     point (each displacement then moves it whole, and the showcase finds no live
     shape to show), or no triangle with any area (nothing is drawn); and one the
     browser cannot draw as the server measures it: vertices no triangle uses (they
-    would stretch the bounding box everything is normalised by), coordinates past
-    float32, or a model so far from the origin for its size that float32 loses its
-    detail."""
+    would stretch the bounding box everything is normalised by), coordinates whose
+    products overflow float32, or a model so far from the origin for its size that
+    float32 loses its detail."""
     used = np.unique(mesh.faces) if len(mesh.faces) else np.zeros(0, dtype=np.int64)
     unused = mesh.vertex_count - len(used)
     if unused:

@@ -147,6 +147,7 @@ describe('parseModel', () => {
     expect(preparedGeometry(await parseModel(obj, 'obj')).getAttribute('position').count).toBe(4);
     expect(() => objText('v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n')).toThrow(/line 4 names vertex 9, but 3 vertices come before it/);
     expect(() => objText('v 0 0 0\nf 1 2 -3\n')).toThrow(ModelFileError);
+    expect(objText('v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n3\n')).toContain('f 1 2 3');
   });
 
   it('explains JSON that is not a three.js model', async () => {

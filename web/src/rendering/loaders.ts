@@ -305,7 +305,8 @@ function requireDrawable(geometry: BufferGeometry): void {
  * vertex not defined before it refused with that said (OBJLoader would give NaN).
  */
 export function objText(text: string): string {
-  const lines = text.replace(/#[^\n]*/g, '').split('\n');
+  // Continued lines joined first, as OBJLoader joins them.
+  const lines = text.replace(/\\\r?\n/g, '').replace(/#[^\n]*/g, '').split('\n');
   let vertices = 0;
   for (let n = 0; n < lines.length; n++) {
     const words = (lines[n] as string).trim().split(/\s+/);
