@@ -150,6 +150,12 @@ describe('parseModel', () => {
     expect(objText('v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n3\n')).toContain('f 1 2 3');
   });
 
+  it('says a binary STL is cut short when its header counts more triangles than it holds', async () => {
+    const header = new ArrayBuffer(84 + 50);
+    new DataView(header).setUint32(80, 1_000_000_000, true);
+    await expect(parseModel(header, 'stl')).rejects.toThrow(/1,000,000,000 triangles but holds 1/);
+  });
+
   it('explains JSON that is not a three.js model', async () => {
     await expect(parseModel('{"hello": 1}', 'json')).rejects.toThrow(/not a three.js model/);
     await expect(parseModel('{ nope', 'json')).rejects.toThrow(/not JSON/);

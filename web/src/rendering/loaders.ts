@@ -112,6 +112,7 @@ export async function parseModel(data: string | ArrayBuffer, format: ModelFormat
     }
     case 'stl': {
       const { STLLoader } = await import('three/addons/loaders/STLLoader.js');
+      if (typeof data !== 'string') requireWholeBinaryStl(data);
       return new STLLoader().parse(data);
     }
     case 'ply': {
@@ -296,6 +297,22 @@ function requireDrawable(geometry: BufferGeometry): void {
   }
   if (extent > 0 && far / extent > MAX_OFFSET_TO_EXTENT) {
     throw new ModelFileError(`it is ${far.toPrecision(3)} units from the origin but only ${extent.toPrecision(3)} across: in float32 its detail is lost; centre it at the origin first.`);
+  }
+}
+
+/**
+ * A binary STL whose header counts more triangles than the file holds is cut short
+ * (or not an STL): said so, before STLLoader sizes its arrays by that count (a
+ * header saying a billion gave "Invalid typed array length"). ASCII STL passes.
+ */
+function requireWholeBinaryStl(data: ArrayBuffer): void {
+  if (data.byteLength < 84) return; // STLLoader reads it as ASCII or finds nothing
+  const start = new TextDecoder().decode(new Uint8Array(data, 0, Math.min(data.byteLength, 256)));
+  if (/^\s*solid[\s\S]*facet/.test(start)) return; // ASCII (a binary header may also begin "solid")
+  const triangles = new DataView(data).getUint32(80, true);
+  const room = Math.floor((data.byteLength - 84) / 50);
+  if (triangles > room) {
+    throw new ModelFileError(`it says it has ${triangles.toLocaleString('en')} triangles but holds ${room.toLocaleString('en')}: the file is cut short, or not an STL.`);
   }
 }
 
