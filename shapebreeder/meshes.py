@@ -54,6 +54,9 @@ def _numbers(raw: Any, where: str, integer: bool = False) -> np.ndarray:
         array = np.array(raw)
     except (ValueError, TypeError, OverflowError):
         raise InvalidModel(f"{where}: 'array' must be a flat list of numbers") from None
+    if array.ndim == 1 and array.dtype.kind == "O" and all(type(v) is int for v in raw):
+        # numpy holds integers past 64 bits as Python objects: say so, not "not numbers".
+        raise InvalidModel(f"{where}: a whole number in 'array' is too large (at most 2**63 in size)")
     if array.ndim != 1 or array.dtype.kind not in "iuf" or _has_bool(raw):
         raise InvalidModel(f"{where}: 'array' must be a flat list of numbers")
     if integer:

@@ -101,6 +101,8 @@ def test_bad_models_are_refused_and_nothing_is_stored(client):
         assert response.mimetype == "application/problem+json"
     assert "one point" in client.post("/api/models", json={"name": "p", "model": cases[-3]}).get_json()["detail"]
     assert "no surface" in client.post("/api/models", json={"name": "l", "model": cases[-2]}).get_json()["detail"]
+    huge = client.post("/api/models", json={"name": "h", "model": _with_position([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 2**64])})
+    assert huge.status_code == 422 and "too large" in huge.get_json()["detail"]
     # A tiny model and a huge one still have a surface.
     for scale in (1e-30, 1e15):
         model = _with_position([scale * v for v in (0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)])
