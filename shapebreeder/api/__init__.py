@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -18,17 +19,31 @@ STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 MAX_BODY_BYTES = 50 * 1024 * 1024 + 64 * 1024  # a 50 MB model plus its envelope
 
 
+def work_seconds() -> float:
+    """SHAPEBREEDER_WORK_SECONDS: the CPU time one request's breeding may take (default 10)."""
+    raw = os.environ.get("SHAPEBREEDER_WORK_SECONDS", "10")
+    try:
+        seconds = float(raw)
+    except ValueError:
+        seconds = float("nan")
+    if not 0 < seconds < 3600:
+        raise ValueError(f"SHAPEBREEDER_WORK_SECONDS must be a number of seconds in (0, 3600), not {raw!r}")
+    return seconds
+
+
 def create_app(test_config: dict[str, Any] | None = None) -> Flask:
     """Make the app; ``test_config`` lays settings over the defaults.
 
     Settings: DATABASE_URL (default SHAPEBREEDER_DATABASE_URL or a SQLite file under
     ./instance), MIGRATE (run Alembic upgrades at start, default True), and those of
-    security.py (CORS_ORIGINS, RATE_LIMIT, RATE_LIMIT_STORAGE, PROXY_HOPS).  DEBUG is
-    off whatever FLASK_DEBUG says: the debugger runs code typed into a page.
+    security.py (CORS_ORIGINS, RATE_LIMIT, RATE_LIMIT_STORAGE, PROXY_HOPS), and
+    WORK_SECONDS (work_seconds).  DEBUG is off whatever FLASK_DEBUG says: the
+    debugger runs code typed into a page.
     """
     app = Flask(__name__, static_folder=None)
-    app.config.update(DATABASE_URL=default_url(), MIGRATE=True, MAX_CONTENT_LENGTH=MAX_BODY_BYTES, JSON_SORT_KEYS=False,
-                      DEBUG=False, **settings_from_environment())
+    app.config.update(DATABASE_URL=default_url(), MIGRATE=True, WORK_SECONDS=work_seconds(),
+                      MAX_CONTENT_LENGTH=MAX_BODY_BYTES, JSON_SORT_KEYS=False, DEBUG=False,
+                      **settings_from_environment())
     if test_config:
         app.config.update(test_config)
     database = Database(app.config["DATABASE_URL"])

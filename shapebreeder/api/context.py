@@ -1,4 +1,4 @@
-"""Per-app services reached from views: the database and parsed model meshes."""
+"""Per-app services reached from views: the database, parsed model meshes, the work limit."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from collections import OrderedDict
 
 from flask import current_app
 
+from ..evolution import work
 from ..meshes import Mesh, fitness_mesh
 from ..storage import models as model_store
 from ..storage.db import Database
@@ -16,6 +17,11 @@ MESH_CACHE_SIZE = 8
 
 def database() -> Database:
     return current_app.extensions["shapebreeder.database"]
+
+
+def limited_work():
+    """Breeding within the app's WORK_SECONDS of CPU time (evolution/work.py)."""
+    return work.limit(current_app.config.get("WORK_SECONDS"))
 
 
 def model_mesh(model_id: str) -> Mesh:

@@ -11,14 +11,14 @@ from ..evolution.extents import displaced_boxes
 from ..evolution.strategies import RELATIVE_COST
 from ..expr import glsl
 from ..expr.simplify import simplify_genome
-from ..expr.tree import Genome, genome_text, validate_genome
+from ..expr.tree import MODES, Genome, genome_text, validate_genome
 from ..meshes import NORMALISED_EXTENT
 from ..storage import evolutions as store
 from ..storage import models as model_store
 from ..storage import perturbations as gallery
 from ..storage.samples import DEFAULT_MODEL_ID
 from ..storage.tokens import new_id
-from .context import database, model_mesh
+from .context import database, limited_work, model_mesh
 from .endpoints import endpoint
 from .problems import Problem
 from .schemas import (
@@ -90,10 +90,17 @@ def _utc(value):
     return value.replace(tzinfo=timezone.utc) if value.tzinfo is None else value
 
 
+def work_per_individual(params: dict) -> float:
+    """An individual's evaluation cost in paper individuals: the strategy's
+    relative cost, times the trees each has (three in mode axes)."""
+    cost = RELATIVE_COST.get(str(params.get("fitness", "paper")), 1.0)
+    return cost * MODES.get(str(params.get("mode", "uniform")), 1)
+
+
 def max_generations(params: dict) -> int:
     """The most generations one step may ask for, for an evolution's stored params."""
     population = max(1, int(params.get("population", 100)))
-    cost = RELATIVE_COST.get(str(params.get("fitness", "paper")), 1.0)
+    cost = work_per_individual(params)
     return max(1, min(1000, int(MAX_WORK_PER_REQUEST // (population * cost))))
 
 
@@ -126,18 +133,19 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 def create(body: CreateEvolutionIn):
     model_id = body.params.model_id or DEFAULT_MODEL_ID
     params = engine.Params.from_json(body.params.engine_json())
-    cost = RELATIVE_COST.get(params.fitness, 1.0)
+    cost = work_per_individual(params.to_json())
     if params.population * cost > MAX_WORK_PER_REQUEST:
         # Even one generation would hold a worker for minutes.
         raise Problem(422, "Too much work for one request",
-                      f"fitness {params.fitness} takes a population of at most "
+                      f"fitness {params.fitness} in mode {params.mode} takes a population of at most "
                       f"{int(MAX_WORK_PER_REQUEST // cost)}, not {params.population}")
     model_store.get(database(), model_id)  # 404 for an unknown model, before any work
     seed = _seed_genome(body.seed_perturbation_id, body.seed_genome)
     mesh = _mesh_for(model_id)
-    state = engine.start(params, model=mesh)
-    if seed is not None:
-        state = engine.seed(state, seed)
+    with limited_work():
+        state = engine.start(params, model=mesh)
+        if seed is not None:
+            state = engine.seed(state, seed)
     stored_params = {**params.to_json(), "model_id": model_id}
     record = store.create(database(), new_id(), stored_params, model_id, state.generation,
                           [individual_json(i) for i in state.shown], state.to_json())
@@ -164,8 +172,9 @@ def step(evolution_id: str, body: StepIn):
                       f"{record.params.get('fitness', 'paper')}); ask for fewer")
     state = engine.State.from_json(record.state)
     mesh = _mesh_for(record.model_id)
-    new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh,
-                            rejects=list(body.rejects))
+    with limited_work():
+        new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh,
+                                rejects=list(body.rejects))
     shown = [individual_json(i) for i in new_state.shown]
     record = store.advance(database(), record, new_state.generation, shown, list(body.picks), new_state.to_json())
     return evolution_out(record)
@@ -176,7 +185,8 @@ def step(evolution_id: str, body: StepIn):
 def add_seed(evolution_id: str, body: SeedIn):
     record = store.load(database(), evolution_id)
     genome = _seed_genome(body.perturbation_id, body.genome)
-    state = engine.seed(engine.State.from_json(record.state), genome)
+    with limited_work():
+        state = engine.seed(engine.State.from_json(record.state), genome)
     shown = [individual_json(i) for i in state.shown]
     store.replace_current(database(), evolution_id, record.version, record.generation, shown, state.to_json())
     return evolution_out(store.load(database(), evolution_id))

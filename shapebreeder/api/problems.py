@@ -6,7 +6,7 @@ from flask import Flask, Response, json, request
 from pydantic import ValidationError
 from werkzeug.exceptions import HTTPException
 
-from ..evolution import EvolutionError, InvalidParams, InvalidPick
+from ..evolution import EvolutionError, InvalidParams, InvalidPick, TooMuchWork
 from ..export import InvalidExport
 from ..expr import ExprError
 from ..meshes import InvalidModel
@@ -76,6 +76,12 @@ def register_error_handlers(app: Flask) -> None:
     @app.errorhandler(InvalidPick)
     def _pick(error: InvalidPick):
         return problem_response(422, "Invalid pick", str(error))
+
+    @app.errorhandler(TooMuchWork)
+    def _work(error: TooMuchWork):
+        return problem_response(422, "Too much work for one request",
+                                f"{error}; nothing was changed. Ask for fewer generations at a time, or start an "
+                                "evolution with a smaller population or shallower trees")
 
     @app.errorhandler(EvolutionError)
     def _evolution(error: EvolutionError):

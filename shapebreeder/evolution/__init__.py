@@ -1,7 +1,7 @@
 """The interactive GA: DEAP lives here and nowhere else.  See engine.py."""
 
 from .engine import seed, start, step
-from .errors import EvolutionError, InvalidModel, InvalidParams, InvalidPick, InvalidSeed, InvalidState
+from .errors import EvolutionError, InvalidModel, InvalidParams, InvalidPick, InvalidSeed, InvalidState, TooMuchWork
 from .params import Params
 from .state import Individual, State
 
@@ -15,6 +15,7 @@ __all__ = [
     "InvalidState",
     "Params",
     "State",
+    "TooMuchWork",
     "seed",
     "start",
     "step",

@@ -20,6 +20,7 @@ from ..expr.numeric import clamp_displacement
 from ..expr.primitives import PRIMITIVES
 from .forest import CONSTANT, Forest
 from .samples import DTYPE, Samples
+from .work import check as check_work
 
 Member = tuple[int, ...]  # the forest ids of one individual's trees
 BATCH = 64  # rows of 10,000 float32: a batch stays in cache
@@ -93,6 +94,7 @@ class Behaviours:
         added = 0
         with np.errstate(all="ignore"):
             for ident in sorted(missing):
+                check_work()
                 key = nodes[ident]
                 name = key[0]
                 if name == CONSTANT:

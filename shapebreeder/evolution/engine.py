@@ -27,6 +27,7 @@ from .showcase import Showcase, choose_diverse, choose_nine
 from .state import Round, State
 from .strategies import Strategy, strategy_for
 from .tidy import Tidy, check_points
+from .work import check as check_work
 
 MAX_GENERATIONS = 1000
 # Fresh random individuals tried when the population cannot fill the showcase.
@@ -115,6 +116,7 @@ class _Run:
                 offspring[k - 1], offspring[k] = toolbox.limit(children, pair, height)
                 reshaped[k - 1] = reshaped[k] = True
         for k in range(len(offspring)):
+            check_work()
             draw = rng.random()
             parent = offspring[k]
             if draw < self.params.mutation:
@@ -152,6 +154,7 @@ class _Run:
                               self._simplified_below)  # fmt: skip
         out = []
         for k, member in enumerate(members):
+            check_work()
             if changed is not None and not changed[k]:
                 out.append(member)
                 continue
@@ -172,6 +175,7 @@ class _Run:
         for member in members:
             simplified = done.get(member)
             if simplified is None:
+                check_work()
                 simplified = self._tidy.simplified(member)
                 simplified = simplified if self.fits(simplified) else member
                 done[member] = done[simplified] = simplified
@@ -296,6 +300,7 @@ def step(
     members, ids = list(state.members), list(state.ids)
     next_id = state.next_id
     for _ in range(generations):
+        check_work()
         fitness, _ = run.fitness(members, pick_members, posterior)
         count = max(0, params.population - len(keep))
         bred = count if strategy.bred_share >= 1 else max(1, round(count * strategy.bred_share))

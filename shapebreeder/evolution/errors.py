@@ -28,3 +28,11 @@ class InvalidState(EvolutionError):
 
 class InvalidModel(EvolutionError):
     """A model whose vertices or normals are not (N, 3) arrays of finite numbers."""
+
+
+class TooMuchWork(EvolutionError):
+    """Breeding that ran past the CPU time one request may take (work.py)."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+        super().__init__(f"breeding took more than {seconds:g} s of CPU time and was stopped")

@@ -22,6 +22,7 @@ import zss
 
 from .behaviour import Behaviours, Member
 from .forest import CONSTANT, Forest
+from .work import check as check_work
 
 # zss on two full binary trees of 31 nodes takes about 15 ms, of 63 about 170 ms.
 EDIT_DISTANCE_NODES = 32
@@ -84,6 +85,7 @@ def tree_distances(forest: Forest, members: Sequence[Member], picks: Sequence[Me
     cache: dict[Member, float] = {}
     out = np.empty(len(members))
     for index, member in enumerate(members):
+        check_work()
         value = cache.get(member)
         if value is None:
             value = cache[member] = min(sum(edit(a, b) for a, b in zip(member, pick)) for pick in picks)

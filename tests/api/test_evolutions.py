@@ -23,6 +23,8 @@ def test_empty_body_starts_with_defaults(client):
     assert start(client, population=1000, fitness="tree")["max_generations_per_step"] == 1
     refused = client.post("/api/evolutions", json={"params": {"population": 1001, "fitness": "tree"}})
     assert refused.status_code == 422 and "at most 1000" in refused.get_json()["detail"]
+    # Three trees an individual in mode axes: three times the work.
+    assert start(client, population=100, fitness="paper", mode="axes")["max_generations_per_step"] == 666
     shown = body["shown"]
     assert len(shown) == 9 and len({i["id"] for i in shown}) == 9
     assert len({i["text"] for i in shown}) == 9
@@ -150,6 +152,23 @@ def test_not_like_this_marks(client, app):
     unmarked = start(client, seed=5, population=40)
     plain = client.post(f"/api/evolutions/{unmarked['id']}/steps", json={"picks": [shown[0]]}).get_json()
     assert [i["genome"] for i in plain["shown"]] != [i["genome"] for i in marked.get_json()["shown"]]
+
+
+def test_a_step_past_the_cpu_limit_is_422_and_changes_nothing(client, app):
+    # The estimate (population x generations) cannot see how big the trees are:
+    # found from outside, deep trees in mode axes made a step within it take a minute.
+    body = start(client, population=40, mode="axes", init_depth=[6, 8])
+    path = f"/api/evolutions/{body['id']}"
+    app.config["WORK_SECONDS"] = 0.05
+    refused = client.post(f"{path}/steps", json={"picks": [body["shown"][0]["id"]], "generations": 200})
+    assert refused.status_code == 422, refused.get_json()
+    problem = refused.get_json()
+    assert problem["title"] == "Too much work for one request" and "nothing was changed" in problem["detail"]
+    after = client.get(path).get_json()
+    assert (after["version"], after["generation"], after["shown"]) == (body["version"], 0, body["shown"])
+    assert client.get(f"{path}/generations").get_json()["numbers"] == [0]
+    app.config["WORK_SECONDS"] = 60.0
+    assert client.post(f"{path}/steps", json={"picks": [body["shown"][0]["id"]]}).status_code == 200
 
 
 def test_stale_version_is_409(client):

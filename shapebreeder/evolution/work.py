@@ -1,0 +1,42 @@
+"""A bound on the CPU time one request's breeding may take.
+
+The API's caps estimate a step's cost from the population and the generations
+asked for, but what a generation costs also grows with the trees (three in mode
+axes, hundreds of nodes when they start deep): a step within the estimate took a
+minute, found from outside.  So the engine also stops itself: ``with limit(s):``
+around a call makes ``check()`` raise ``TooMuchWork`` once the calling thread has
+used more than ``s`` seconds of CPU.  Thread CPU time, so that waiting for the
+other threads of a busy worker does not count against a request.  The limit lives
+in a context variable for the call only: nothing outlives the request.
+"""
+
+from __future__ import annotations
+
+import contextvars
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from .errors import TooMuchWork
+
+_DEADLINE: contextvars.ContextVar[tuple[float, float] | None] = contextvars.ContextVar(
+    "shapebreeder_work_deadline", default=None
+)
+
+
+@contextmanager
+def limit(seconds: float | None) -> Iterator[None]:
+    """Within the block, ``check()`` stops work past ``seconds`` of this thread's CPU
+    time (None: no limit)."""
+    token = _DEADLINE.set(None if seconds is None else (time.thread_time() + seconds, seconds))
+    try:
+        yield
+    finally:
+        _DEADLINE.reset(token)
+
+
+def check() -> None:
+    """Raise TooMuchWork if the current limit has passed."""
+    deadline = _DEADLINE.get()
+    if deadline is not None and time.thread_time() > deadline[0]:
+        raise TooMuchWork(deadline[1])
