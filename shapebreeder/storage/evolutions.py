@@ -20,7 +20,7 @@ from datetime import datetime
 from sqlalchemy import and_, bindparam, insert, select, update
 from sqlalchemy.exc import IntegrityError
 
-from . import history
+from . import history, models
 from .db import Database
 from .errors import Conflict, NotFound
 from .tables import Evolution, Generation, utcnow
@@ -78,6 +78,8 @@ def create(
 ) -> EvolutionRecord:
     now = utcnow()
     with database.session(write=True) as session:
+        if model_id is not None:
+            models.hold(session, model_id)
         session.add(
             Evolution(
                 id=evolution_id,

@@ -37,6 +37,17 @@ def get(database: Database, model_id: str) -> Model:
         return row
 
 
+def hold(session, model_id: str) -> None:
+    """Within a write that puts ``model_id`` to use: NotFound if it is gone, and its
+    row held (PostgreSQL: FOR SHARE) so that a delete waits for the write and then
+    sees the new user (SQLite's writers take turns anyway).  Found from outside: a
+    model deleted while an evolution on it was being created left the evolution
+    without its model."""
+    found = session.scalar(select(Model.id).where(Model.id == model_id).with_for_update(read=True))
+    if found is None:
+        raise NotFound("model", model_id)
+
+
 def add(database: Database, name: str, geometry_text: str, vertex_count: int) -> tuple[Model, str]:
     token = new_token()
     row = Model(id="m" + new_id(12), name=name, geometry=geometry_text, vertex_count=vertex_count,
@@ -57,7 +68,9 @@ def delete(database: Database, model_id: str, token: str | None) -> bool:
     A model that an evolution or a gallery entry is on is not deleted (Conflict):
     others' runs and saved shapes would lose the model they deform."""
     with database.session(write=True) as session:
-        row = session.get(Model, model_id)
+        # Locked first, so that a write putting the model to use (hold) either
+        # finishes before the count below or finds the model gone.
+        row = session.get(Model, model_id, with_for_update=True)
         if row is None:
             raise NotFound("model", model_id)
         if not token_matches(token, row.owner_token_hash):

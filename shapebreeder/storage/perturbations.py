@@ -14,6 +14,7 @@ from datetime import datetime
 
 from sqlalchemy import func, literal, select, text, tuple_
 
+from . import models
 from .db import Database
 from .errors import NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
@@ -53,6 +54,8 @@ def add(
         owner_token_hash=hash_token(token), created_at=utcnow(),
     )
     with database.session(write=True) as session:
+        if model_id is not None:
+            models.hold(session, model_id)
         if parent_id is not None and session.get(Perturbation, parent_id) is None:
             raise NotFound("perturbation", parent_id)
         session.add(row)
