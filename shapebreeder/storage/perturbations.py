@@ -49,7 +49,7 @@ def add(
 ) -> tuple[Perturbation, str]:
     token = new_token()
     row = Perturbation(
-        name=name, note=note, genome=genome, text=text, search_text=f"{name}\n{note}\n{text}".lower(),
+        name=name, note=note, genome=genome, text=text, search_text=f"{name}\n{note}\n{text}".casefold(),
         model_id=model_id, parent_id=parent_id, has_thumbnail=thumbnail is not None,
         owner_token_hash=hash_token(token), created_at=utcnow(),
     )
@@ -141,7 +141,7 @@ def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor
         conditions.append(position < after if newest_first else position > after)
     order = ((Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first
              else (Perturbation.created_at, Perturbation.id))
-    needle = q.strip().lower()
+    needle = q.strip().casefold()
     with database.session() as session:
         if needle:
             ids = _probe(database, session, needle)

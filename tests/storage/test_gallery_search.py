@@ -25,7 +25,7 @@ def _fill(database: Database) -> None:
 
 
 def _plain_like(database: Database, q: str) -> list[int]:
-    needle = q.strip().lower()
+    needle = q.strip().casefold()
     with database.session() as session:
         rows = session.scalars(select(Perturbation.id).where(
             Perturbation.search_text.like(f"%{store._escape_like(needle)}%", escape="\\"))
@@ -137,4 +137,23 @@ def test_pages_cross_ties_in_created_at(database_url):
                     break
                 cursor = page.next
             assert seen == expected, (newest_first, q)
+    database.dispose()
+
+
+def test_search_is_case_folded_and_rows_stored_lower_cased_are_folded_on_upgrade(database_url):
+    # str.lower keeps "ß" and a final "ς": "strasse" did not find "Straße" (found from outside).
+    database = Database(database_url)
+    config = alembic_config()
+    with database.engine.begin() as connection:
+        config.attributes["connection"] = connection
+        command.upgrade(config, "0003")
+    with database.engine.begin() as connection:  # a row as 0003's code stored it
+        connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
+                                "has_thumbnail, owner_token_hash, created_at) VALUES ('Große Straße', '', '{}', "
+                                "'x', 'große straße\n\nx', NULL, false, 'h', '2026-01-01')"))
+    upgrade(database)
+    new, _ = store.add(database, "ΣΑΣ", "", GENOME, "x", None, None, None)
+    assert [r.name for r in store.list_page(database, "strasse", True, 10, None).rows] == ["Große Straße"]
+    assert [r.name for r in store.list_page(database, "GROSSE", True, 10, None).rows] == ["Große Straße"]
+    assert [r.id for r in store.list_page(database, "σασ", True, 10, None).rows] == [new.id]
     database.dispose()
