@@ -51,6 +51,8 @@ def create_app(test_config: dict[str, Any] | None = None) -> Flask:
         upgrade(database)
     app.extensions["shapebreeder.database"] = database
     app.url_map.converters.update(CONVERTERS)
+    # "/api//health" is a 404 in problem+json, not Werkzeug's HTML redirect.
+    app.url_map.merge_slashes = False
 
     for blueprint in (meta.bp, docs.bp, evolutions.bp, perturbations.bp, models.bp, exports.bp):
         app.register_blueprint(blueprint, url_prefix="/api")

@@ -14,8 +14,9 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from flask import Blueprint, Response, request
+from flask import Blueprint, Response, current_app, request
 from pydantic import BaseModel
+from werkzeug.exceptions import RequestEntityTooLarge
 from werkzeug.routing import BaseConverter, IntegerConverter
 
 from .problems import Problem
@@ -33,7 +34,7 @@ class IdConverter(IntegerConverter):
     what int() could not read (Python reads at most 4300 digits) and the rest is 404.
     """
 
-    regex = r"\d{1,18}"
+    regex = r"[0-9]{1,18}"  # not \d: that matches any script's digits ("１"), and int() reads them
 
 
 class TokenConverter(BaseConverter):
@@ -73,7 +74,18 @@ def read_json_body() -> Any:
     """The request's JSON body, or a Problem (415 wrong type, 400 not JSON)."""
     if request.mimetype != JSON_TYPE:
         raise Problem(415, "Unsupported Media Type", f"send the body as {JSON_TYPE}")
-    raw = request.get_data(cache=False)
+    encoding = request.headers.get("Content-Encoding", "identity").strip().lower()
+    if encoding not in ("", "identity"):
+        # Read as it came, a gzip body would be a confusing "not valid JSON".
+        raise Problem(415, "Unsupported Media Type", f"send the body without Content-Encoding ({encoding[:40]!r})")
+    limit = current_app.config.get("MAX_CONTENT_LENGTH")
+    if request.content_length is None and limit:
+        # Chunked: Werkzeug stops reading at the limit and hands over the cut body.
+        raw = request.input_stream.read(limit + 1)
+        if len(raw) > limit:
+            raise RequestEntityTooLarge()
+    else:
+        raw = request.get_data(cache=False)
     try:
         return json.loads(raw)
     except RecursionError:

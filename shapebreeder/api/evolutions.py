@@ -172,11 +172,12 @@ def step(evolution_id: str, body: StepIn):
                       f"{record.params.get('fitness', 'paper')}); ask for fewer")
     state = engine.State.from_json(record.state)
     mesh = _mesh_for(record.model_id)
+    # Each once, as the engine counts them, and so stored.
+    picks, rejects = list(dict.fromkeys(body.picks)), list(dict.fromkeys(body.rejects))
     with limited_work():
-        new_state = engine.step(state, picks=list(body.picks), generations=body.generations, model=mesh,
-                                rejects=list(body.rejects))
+        new_state = engine.step(state, picks=picks, generations=body.generations, model=mesh, rejects=rejects)
     shown = [individual_json(i) for i in new_state.shown]
-    record = store.advance(database(), record, new_state.generation, shown, list(body.picks), new_state.to_json())
+    record = store.advance(database(), record, new_state.generation, shown, picks, new_state.to_json())
     return evolution_out(record)
 
 

@@ -285,6 +285,12 @@ class CreateEvolutionIn(Strict):
     seed_perturbation_id: DbId | None = Field(default=None, description="start seeded with this saved perturbation")
     seed_genome: GenomeIn | None = None
 
+    @model_validator(mode="after")
+    def _at_most_one_seed(self):
+        if self.seed_perturbation_id is not None and self.seed_genome is not None:
+            raise ValueError("give at most one of seed_perturbation_id or seed_genome")
+        return self
+
 
 class StepIn(Strict):
     picks: list[Annotated[str, Field(max_length=64)]] = Field(

@@ -47,6 +47,7 @@ HEADERS = {
 }
 CORS_METHODS = "GET, POST, DELETE"
 CORS_HEADERS = "Content-Type, Authorization"
+EXPOSED_HEADERS = ["Retry-After", "Location", "X-RateLimit-Limit", "X-RateLimit-Remaining", "X-RateLimit-Reset"]
 
 
 def settings_from_environment() -> dict:
@@ -83,7 +84,10 @@ def register_security(app: Flask) -> None:
             origin = request.headers.get("Origin", "")
             if origin in allowed:
                 response.headers["Access-Control-Allow-Origin"] = origin
-                response.headers["Access-Control-Expose-Headers"] = "Retry-After, Location"
+                # Added to what a view exposes (a download's file name and checks), not in its place.
+                exposed = [h.strip() for h in response.headers.get("Access-Control-Expose-Headers", "").split(",")]
+                exposed += EXPOSED_HEADERS
+                response.headers["Access-Control-Expose-Headers"] = ", ".join(dict.fromkeys(h for h in exposed if h))
                 if request.method == "OPTIONS":
                     response.headers["Access-Control-Allow-Methods"] = CORS_METHODS
                     response.headers["Access-Control-Allow-Headers"] = CORS_HEADERS

@@ -171,6 +171,15 @@ def test_a_step_past_the_cpu_limit_is_422_and_changes_nothing(client, app):
     assert client.post(f"{path}/steps", json={"picks": [body["shown"][0]["id"]]}).status_code == 200
 
 
+def test_a_pick_sent_twice_counts_and_is_stored_once(client):
+    body = start(client, population=30)
+    first, second = body["shown"][0]["id"], body["shown"][1]["id"]
+    stepped = client.post(f"/api/evolutions/{body['id']}/steps",
+                          json={"picks": [first, first, second], "rejects": [body["shown"][2]["id"]] * 2})
+    assert stepped.status_code == 200, stepped.get_json()
+    assert client.get(f"/api/evolutions/{body['id']}/generations/0").get_json()["picks"] == [first, second]
+
+
 def test_stale_version_is_409(client):
     body = start(client, seed=9, population=20)
     url = f"/api/evolutions/{body['id']}/steps"

@@ -3,6 +3,8 @@ rate limits on writes, owner tokens, unguessable ids, no debugger."""
 
 from __future__ import annotations
 
+import io
+import json
 import re
 
 import pytest
@@ -98,6 +100,14 @@ def test_cors_opens_only_to_configured_origins(database_url):
     for stranger in ("https://evil.example", "https://friend.example.evil.example", "null", "http://friend.example"):
         response = client.get("/api/health", headers={"Origin": stranger})
         assert "Access-Control-Allow-Origin" not in response.headers, stranger
+    # A download's own headers (its file name, its checks) stay exposed beside the
+    # common ones (found from outside: CORS replaced them).
+    saved = client.post("/api/perturbations", json={"name": "n", "genome": GENOME}).get_json()
+    bake = client.get(f"/api/perturbations/{saved['id']}/bake?format=stl", headers={"Origin": "https://friend.example"})
+    assert bake.status_code == 200
+    exposed = {h.strip() for h in bake.headers["Access-Control-Expose-Headers"].split(",")}
+    assert {"Content-Disposition", "Retry-After", "X-RateLimit-Remaining"} <= exposed
+    assert any(h.startswith("X-Shapebreeder-") for h in exposed), exposed
     app.extensions["shapebreeder.database"].dispose()
 
 
@@ -226,3 +236,17 @@ def test_serve_host_is_only_what_it_is_told(monkeypatch):
     assert cli.build_parser().parse_args(["serve", "--host", "::1"]).host == "::1"
     monkeypatch.setenv("SHAPEBREEDER_HOST", "0.0.0.0")
     assert cli.build_parser().parse_args(["serve"]).host == "0.0.0.0"
+
+
+def test_a_chunked_body_past_the_limit_is_413_not_a_cut_json_error(client, app):
+    # Found from outside: Werkzeug hands a chunked body over cut at the limit, and
+    # the cut JSON was answered "not valid JSON".
+    limit = app.config["MAX_CONTENT_LENGTH"]
+    body = b'{"name": "big", "model": "' + b"x" * limit + b'"}'
+    response = client.post("/api/models", input_stream=io.BytesIO(body), content_type="application/json",
+                           headers={"Transfer-Encoding": "chunked"}, environ_overrides={"wsgi.input_terminated": True})
+    assert response.status_code == 413 and "at most 50 MiB" in response.get_json()["detail"]
+    small = json.dumps({"name": "tetra", "model": {"type": "nothing"}}).encode()
+    response = client.post("/api/models", input_stream=io.BytesIO(small), content_type="application/json",
+                           headers={"Transfer-Encoding": "chunked"}, environ_overrides={"wsgi.input_terminated": True})
+    assert response.status_code == 422, response.get_json()  # read whole, then judged as a model

@@ -9,6 +9,7 @@ endpoint succeeds.  One app and database per kind of database serve the whole ta
 from __future__ import annotations
 
 import base64
+import gzip
 import io
 import json
 import os
@@ -207,6 +208,12 @@ CASES = [
     Case("step: too much work", "POST", E + "/steps", 422, "at most 133 generations per step",
          json={"picks": ["{shown0}"], "generations": 1000}),
     Case("step: stale version", "POST", E + "/steps", 409, "version", json={"picks": ["{shown0}"], "expected_version": 1}),
+    Case("step: a gzip body", "POST", E + "/steps", 415, "content-encoding",
+         data=gzip.compress(b'{"picks": ["0"]}'), headers={"Content-Encoding": "gzip"}),
+    Case("start: two seeds at once", "POST", "/api/evolutions", 422, "at most one",
+         json={"seed_perturbation_id": 1, "seed_genome": GENOME}),
+    Case("generation: a full-width digit", "GET", E + "/generations/\uff11", 404, "not found"),
+    Case("health: a doubled slash", "GET", "/api//health", 404, "not found"),
     Case("step: unknown evolution", "POST", "/api/evolutions/" + "A" * 32 + "/steps", 404, "no evolution",
          json={"picks": ["x"]}),
     Case("step: id with a dot-dot", "POST", "/api/evolutions/..%2F..%2Fetc/steps", 404, "not found", json={"picks": ["x"]}),
