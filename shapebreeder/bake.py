@@ -13,19 +13,31 @@ from .expr import numeric
 from .expr.tree import Genome
 from .meshes import Mesh, normalise, vertex_normals
 
+CHUNK_VALUES = 1 << 16  # (time, vertex) values evaluated at once
+
 
 def displacements(genome: Genome, mesh: Mesh, times: np.ndarray | float, amplitude: float = 1.0,
                   max_displacement: float = numeric.DEFAULT_MAX_DISPLACEMENT) -> np.ndarray:
     """Displacements of the (already normalised) ``mesh``'s vertices: shape (V, 3) for one
     time, (K, V, 3) for K times."""
     times = np.asarray(times, dtype=np.float64)
-    if times.ndim == 0:
-        return numeric.displacement(genome, mesh.vertices, t=float(times), normals=mesh.normals,
-                                    amplitude=amplitude, max_displacement=max_displacement)
-    # Times along a leading axis; the evaluator broadcasts (K, 1) against (1, V).
-    return numeric.displacement(genome, mesh.vertices[None], t=times[:, None],
-                                normals=None if mesh.normals is None else mesh.normals[None],
-                                amplitude=amplitude, max_displacement=max_displacement)
+    count = len(mesh.vertices)
+    # A few vertices at a time: the evaluator keeps a value for every distinct
+    # subtree, so a 500-node genome over a 490,000-vertex model at ten times held
+    # gigabytes at once (found from outside: 4.7 GB in one worker).
+    step = max(1, CHUNK_VALUES // max(times.size, 1))
+    parts = []
+    for start in range(0, max(count, 1), step):
+        part = slice(start, start + step)
+        normals = None if mesh.normals is None else mesh.normals[part]
+        if times.ndim == 0:
+            parts.append(numeric.displacement(genome, mesh.vertices[part], t=float(times), normals=normals,
+                                              amplitude=amplitude, max_displacement=max_displacement))
+        else:  # times along a leading axis; the evaluator broadcasts (K, 1) against (1, V)
+            parts.append(numeric.displacement(genome, mesh.vertices[part][None], t=times[:, None],
+                                              normals=None if normals is None else normals[None],
+                                              amplitude=amplitude, max_displacement=max_displacement))
+    return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=-2)
 
 
 def bake(genome: Genome, mesh: Mesh, t: float = 0.0, amplitude: float = 1.0,

@@ -80,7 +80,8 @@ def compact_basis(deltas: np.ndarray, max_targets: int = MAX_TARGETS, tolerance:
     # Each coordinate within tolerance / sqrt(3) puts each vertex within tolerance (max and min:
     # two passes, no temporary array the size of the frames).
     while kept < min(max_targets, s.size) and max(residual.max(), -residual.min()) > tolerance / np.sqrt(3):
-        residual -= np.outer(u[:, kept] * s[kept], vt[kept])
+        for row, weight in zip(residual, u[:, kept] * s[kept]):  # row by row: no (K, 3V) temporary
+            row -= weight * vt[kept]
         kept += 1
     coefficients = u[:, :kept] * s[:kept]                       # (K, r)
     low, high = coefficients.min(axis=0), coefficients.max(axis=0)

@@ -381,6 +381,14 @@ class Evaluator:
             results.append(entry)
         return results[0]
 
+    def release(self) -> None:
+        """Drop the cache now.  The walk closes over the evaluator (a reference
+        cycle), so without this a finished evaluator's arrays wait for the cyclic
+        garbage collector: found from outside, an export over a large model held
+        hundreds of megabytes past its end."""
+        self._cache.clear()
+        self._cached_bytes = 0
+
     def _store(self, key, value) -> tuple[int, np.ndarray]:
         if value.dtype is not self.dtype:
             value = value.astype(self.dtype)
@@ -491,7 +499,11 @@ class _Distances:
 
 def evaluate(tree: Tree, variables: Mapping[str, np.ndarray], dtype=np.float64) -> np.ndarray:
     """Evaluate one tree over ``variables`` (x, y, z, t arrays that broadcast together)."""
-    return Evaluator(variables, dtype).evaluate(tree)
+    evaluator = Evaluator(variables, dtype)
+    try:
+        return evaluator.evaluate(tree)
+    finally:
+        evaluator.release()
 
 
 def clamp_displacement(raw: np.ndarray, amplitude: float, max_displacement: float) -> np.ndarray:
@@ -529,10 +541,14 @@ def displacement(
     """
     points = np.asarray(points, dtype=dtype)
     if evaluator is None:
-        evaluator = Evaluator(
+        own = Evaluator(
             {"x": points[..., 0], "y": points[..., 1], "z": points[..., 2], "t": np.asarray(t, dtype=dtype)},
             dtype,
         )
+        try:
+            return displacement(genome, points, t, normals, amplitude, max_displacement, dtype, own)
+        finally:
+            own.release()
     values = [evaluator.evaluate(tree) for tree in genome.trees]
     if genome.mode == "axes":
         raw = np.stack(values, axis=-1)
