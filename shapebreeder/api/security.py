@@ -7,8 +7,9 @@ Settings (app config, defaulting to environment variables):
 - RATE_LIMIT (SHAPEBREEDER_RATE_LIMIT): writes (POST, DELETE) per client address, in
   flask-limiter's notation (``60/minute``, ``1000/hour;60/minute``); ``off`` disables it.
 - RATE_LIMIT_STORAGE (SHAPEBREEDER_RATE_LIMIT_STORAGE): where the counts live; the default
-  ``memory://`` is per process, so several processes or hosts share one store such as
-  ``redis://host:6379/0``.
+  ``database://`` is the app's own database (storage/rate_limits.py), which every worker
+  and host shares; ``redis://host:6379/0`` keeps them in redis instead; ``memory://`` is
+  per process (each worker counts alone).
 - PROXY_HOPS (SHAPEBREEDER_PROXY_HOPS): how many trusted proxies set X-Forwarded-For in
   front of the server (0: none; behind one load balancer, 1).  The client address that
   the rate limit counts comes from there.
@@ -24,6 +25,8 @@ from flask import Flask, request
 from flask_limiter import Limiter
 from flask_limiter.util import get_remote_address
 from werkzeug.middleware.proxy_fix import ProxyFix
+
+from ..storage import rate_limits  # noqa: F401  (registers the database:// store with limits)
 
 DEFAULT_RATE_LIMIT = "120/minute"
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
@@ -54,7 +57,7 @@ def settings_from_environment() -> dict:
     return {
         "CORS_ORIGINS": os.environ.get("SHAPEBREEDER_CORS_ORIGINS", ""),
         "RATE_LIMIT": os.environ.get("SHAPEBREEDER_RATE_LIMIT", DEFAULT_RATE_LIMIT),
-        "RATE_LIMIT_STORAGE": os.environ.get("SHAPEBREEDER_RATE_LIMIT_STORAGE", "memory://"),
+        "RATE_LIMIT_STORAGE": os.environ.get("SHAPEBREEDER_RATE_LIMIT_STORAGE", "database://"),
         "PROXY_HOPS": int(os.environ.get("SHAPEBREEDER_PROXY_HOPS", "0") or 0),
     }
 
@@ -124,12 +127,15 @@ def _log_limiter_to_stderr() -> None:
 def _register_rate_limit(app: Flask) -> None:
     rate = str(app.config["RATE_LIMIT"] or "off").strip()
     enabled = rate.lower() not in ("off", "none", "0", "")
+    storage = str(app.config["RATE_LIMIT_STORAGE"])
+    options = {"database": app.extensions["shapebreeder.database"]} if storage.startswith("database:") else {}
     limiter = Limiter(
         get_remote_address,
         app=app,
         application_limits=[rate] if enabled else [],
         application_limits_exempt_when=lambda: request.method not in WRITE_METHODS,
-        storage_uri=app.config["RATE_LIMIT_STORAGE"],
+        storage_uri=storage,
+        storage_options=options,
         headers_enabled=True,
         # A store that is down must not take the writes down with it: count nothing, log.
         swallow_errors=True,

@@ -8,6 +8,7 @@ from sqlalchemy import (
     JSON,
     Boolean,
     DateTime,
+    Float,
     ForeignKey,
     Index,
     Integer,
@@ -93,7 +94,7 @@ class Perturbation(Base):
     note: Mapped[str] = mapped_column(String(1000), nullable=False, default="")
     genome: Mapped[dict] = mapped_column(JSON, nullable=False)
     text: Mapped[str] = mapped_column(Text, nullable=False)
-    search_text: Mapped[str] = mapped_column(Text, nullable=False)  # lower-cased name + note + text
+    search_text: Mapped[str] = mapped_column(Text, nullable=False)  # case-folded name + note + text
     model_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
     parent_id: Mapped[int | None] = mapped_column(
         Integer, ForeignKey("perturbations.id", ondelete="SET NULL"), nullable=True
@@ -115,6 +116,19 @@ class Thumbnail(Base):
         Integer, ForeignKey("perturbations.id", ondelete="CASCADE"), primary_key=True
     )
     png: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)
+
+
+class RateLimitCount(Base):
+    """One client's count of writes in the current window of one limit
+    (storage/rate_limits.py): in the database, so every worker and host counts alike."""
+
+    __tablename__ = "rate_limit_counts"
+
+    key: Mapped[str] = mapped_column(String(255), primary_key=True)
+    hits: Mapped[int] = mapped_column(Integer, nullable=False)
+    expires_at: Mapped[float] = mapped_column(Float, nullable=False)  # seconds since the epoch
+
+    __table_args__ = (Index("ix_rate_limit_counts_expiry", "expires_at"),)
 
 
 # Database objects of the search index that the ORM does not describe (migration 0002).

@@ -1,5 +1,6 @@
 """The rate limit across hosts: two `shapebreeder serve` on one PostgreSQL and one
-redis share one client's count; redis going away fails open, with a logged warning.
+redis share one client's count; redis going away fails open, with a logged warning;
+without redis, the database is the shared store (the default).
 
 Fail open (docs/deploy.md): a rate-limit store that is down must not take the
 writes down; the limit is a guard against floods, not part of what a write means.
@@ -89,3 +90,19 @@ def test_redis_going_away_fails_open_with_a_logged_warning(tmp_path, sqlite_url)
     finally:
         server.stop()
         redis_server.stop()
+
+
+@pytest.mark.parametrize("kind", ["sqlite", "postgres"])
+def test_the_default_store_is_the_database_so_workers_and_servers_count_alike(tmp_path, kind, request):
+    # Found from outside: counted in each worker's memory, 20/minute let 40 through
+    # on two workers, which one answered deciding.  Now the database counts (no redis).
+    url = f"sqlite:///{tmp_path / 'limit.sqlite3'}" if kind == "sqlite" else request.getfixturevalue("request_postgres_url")
+    env = {"SHAPEBREEDER_RATE_LIMIT": f"{LIMIT}/hour"}  # no storage named: the default
+    servers = [Server(url, tmp_path / f"server-{k}.log", workers=2, env=env) for k in range(2 if kind == "postgres" else 1)]
+    try:
+        # A fresh connection each time (urllib): gunicorn hands each to either worker.
+        statuses = [_post(servers[k % len(servers)].url, START)[0] for k in range(3 * LIMIT)]
+        assert statuses == [201] * LIMIT + [429] * (2 * LIMIT), statuses
+    finally:
+        for server in servers:
+            server.stop()

@@ -1,0 +1,88 @@
+"""The rate limit's counts in the app's own database (flask-limiter's fixed window).
+
+Kept in each process's memory (``memory://``), the counts made two workers each let
+a client through up to the limit, and which one answered decided (found from
+outside); the server is to keep no state in memory between requests.  The database
+is what every worker and host already shares, so it is the default store
+(``database://``); ``redis://`` stays for a deployment that would rather not write
+a row per counted request (docs/deploy.md).
+
+One statement per hit: an upsert that starts a new window when the old one has
+expired and returns the count, so two workers counting at once cannot both see
+room for one more.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+
+from limits.storage import Storage
+from sqlalchemy import delete, func, select, text
+from sqlalchemy.exc import SQLAlchemyError
+
+from .db import Database
+from .tables import RateLimitCount
+
+_HIT = text(
+    "INSERT INTO rate_limit_counts (key, hits, expires_at) VALUES (:key, :amount, :expires) "
+    "ON CONFLICT (key) DO UPDATE SET "
+    "hits = CASE WHEN rate_limit_counts.expires_at <= :now THEN :amount ELSE rate_limit_counts.hits + :amount END, "
+    "expires_at = CASE WHEN rate_limit_counts.expires_at <= :now THEN :expires ELSE rate_limit_counts.expires_at END "
+    "RETURNING hits"
+)
+SWEEP_SHARE = 0.01  # of hits that also delete the expired windows of every client
+
+
+class DatabaseStorage(Storage):
+    """limits' Storage on a shapebreeder Database (``storage_options={"database": ...}``)."""
+
+    STORAGE_SCHEME = ["database"]
+
+    def __init__(self, uri: str | None = None, wrap_exceptions: bool = False, database: Database | None = None,
+                 **options):
+        if database is None:
+            raise ValueError("database:// needs the app's Database as storage option 'database'")
+        self.database = database
+        super().__init__(uri, wrap_exceptions=wrap_exceptions, **options)
+
+    @property
+    def base_exceptions(self) -> type[Exception]:
+        return SQLAlchemyError
+
+    def incr(self, key: str, expiry: float, amount: int = 1) -> int:
+        now = time.time()
+        with self.database.session(write=True) as session:
+            hits = session.execute(_HIT, {"key": key, "amount": amount, "expires": now + expiry, "now": now}).scalar_one()
+            if random.random() < SWEEP_SHARE:
+                session.execute(delete(RateLimitCount).where(RateLimitCount.expires_at <= now))
+        return int(hits)
+
+    def get(self, key: str) -> int:
+        with self.database.session() as session:
+            hits = session.scalar(select(RateLimitCount.hits).where(
+                RateLimitCount.key == key, RateLimitCount.expires_at > time.time()))
+        return int(hits or 0)
+
+    def get_expiry(self, key: str) -> float:
+        with self.database.session() as session:
+            expires = session.scalar(select(RateLimitCount.expires_at).where(RateLimitCount.key == key))
+        return float(expires) if expires is not None else time.time()
+
+    def check(self) -> bool:
+        try:
+            with self.database.session() as session:
+                session.execute(text("SELECT 1"))
+            return True
+        except SQLAlchemyError:
+            return False
+
+    def reset(self) -> int | None:
+        with self.database.session(write=True) as session:
+            count = session.scalar(select(func.count()).select_from(RateLimitCount)) or 0
+            session.execute(delete(RateLimitCount))
+        return int(count)
+
+    def clear(self, key: str) -> None:
+        with self.database.session(write=True) as session:
+            session.execute(delete(RateLimitCount).where(RateLimitCount.key == key))
