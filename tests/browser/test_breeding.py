@@ -345,7 +345,18 @@ def test_back_shows_the_history_and_breeding_from_it_branches(watched: Watched, 
     assert record["branched_from"] == old_id and record["generation"] == 2
     assert api(live_server, "GET", f"/api/evolutions/{old_id}")["generation"] == 2, "the old evolution is untouched"
     assert "Branched from generation 1" in page.locator("#status").text_content()
-    # The browser's Back goes to the evolution it branched from.
+    # The browser's Back goes to the evolution it branched from, Forward to the branch,
+    # and neither adds an entry (found from outside: after a branch, Back alternated
+    # between the two runs for ever and Forward did nothing).
+    entries = page.evaluate("history.length")
+    page.go_back()
+    page.wait_for_function(f"() => window.__shapebreeder.state().evolutionId === '{old_id}'")
+    wait_idle(page, 1)
+    assert page.evaluate("history.length") == entries
+    page.go_forward()
+    page.wait_for_function(f"() => window.__shapebreeder.state().evolutionId === '{new_id}'")
+    wait_idle(page, 2)
+    assert page.evaluate("location.hash") == f"#/evolution/{new_id}" and page.evaluate("history.length") == entries
     page.go_back()
     page.wait_for_function(f"() => window.__shapebreeder.state().evolutionId === '{old_id}'")
     no_errors(watched)
@@ -495,12 +506,18 @@ def test_keys_orbit_and_zoom_all_nine(watched: Watched, live_server):
     first = read_canvas(page)
     size = page.evaluate(CANVAS_SIZE)
     pose = page.evaluate("window.__shapebreeder.view()")
-    for key in ("ArrowLeft", "w", "+"):
+    distance = lambda pose: np.linalg.norm(np.subtract(pose["position"], pose["target"]))  # noqa: E731
+    for key in ("ArrowLeft", "w", "+", "-"):
         # Three presses, as a person holds a key: one step turns a small shape by a few
         # pixels, and without multisampling (renderQuality.ts) fewer of them change.
         for _ in range(3):
             page.keyboard.press(key)
         moved = read_canvas(page)
+        # + comes closer and - goes back (found from outside: they were the wrong way round).
+        if key == "+":
+            assert distance(page.evaluate("window.__shapebreeder.view()")) < distance(pose) * 0.9
+        if key == "-":
+            assert distance(page.evaluate("window.__shapebreeder.view()")) > distance(pose) * 1.1
         assert all(differing_fraction(a, b) > MIN_DIFFERING_FRACTION for a, b in zip(first["cells"], moved["cells"])), key
         reset_view(page)
         now = page.evaluate("window.__shapebreeder.view()")

@@ -230,10 +230,16 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
 /** Keep the URL naming what is on show; a new evolution is a new history entry. */
 function updateHash(state: BreedingState, previous: BreedingState): void {
   const evolution = state.evolution;
-  if (evolution === null) return;
+  // Only when what is on show changed: while Back's hashchange loads the run the URL
+  // now names, other changes (busy) would write the old run's hash back.
+  if (evolution === null || (evolution === previous.evolution && state.viewing === previous.viewing)) return;
   const hash = evolutionHash(evolution.id, state.viewing < evolution.generation ? state.viewing : null);
   if (location.hash === hash) return;
-  const newEvolution = previous.evolution !== null && previous.evolution.id !== evolution.id;
+  // A new entry only when the page moved to an evolution the URL does not name yet
+  // (a branch, a new start): after Back or Forward the URL names it already, and a
+  // push there wiped the forward entries and kept Back alternating between two runs.
+  const newEvolution = previous.evolution !== null && previous.evolution.id !== evolution.id
+    && parseEvolutionHash(location.hash)?.id !== evolution.id;
   if (newEvolution) history.pushState(null, '', hash);
   else history.replaceState(null, '', hash);
 }

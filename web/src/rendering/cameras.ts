@@ -108,8 +108,11 @@ export class CameraRig {
   /** Zoom in by `factor` (> 1), or out (< 1). */
   zoom(factor: number): void {
     this.moved = true;
-    if (factor > 1) this.controls.dollyIn(factor);
-    else if (factor < 1) this.controls.dollyOut(1 / factor);
+    // OrbitControls' dollyIn(s) multiplies the distance by s (its wheel passes s < 1
+    // to come closer): given the factor itself, + had moved the camera away.
+    if (factor > 1) this.controls.dollyIn(1 / factor);
+    else if (factor < 1) this.controls.dollyOut(factor);
+    this.controls.update();
   }
 
   /** Back to the first view's direction (then frame it again). */
