@@ -58,6 +58,26 @@ def save_picked(page, name: str, note: str = "") -> None:
     dialog.wait_for(state="hidden", timeout=READY_TIMEOUT_MS)
 
 
+def test_an_invisible_name_is_refused_in_words_before_any_request_and_a_long_one_fits_its_notice(watched: Watched,
+                                                                                                  live_server):
+    page = start(watched, live_server)
+    saves = posted(page, "/api/perturbations")
+    page.keyboard.press("1")
+    page.keyboard.press("k")
+    dialog = page.get_by_role("dialog", name="Save to the gallery")
+    dialog.get_by_label("Name").fill("\u200b\u200b")
+    dialog.get_by_role("button", name="Save", exact=True).click()
+    assert "invisible character" in dialog.text_content() and saves == []
+    dialog.get_by_label("Name").fill("A" * 100)
+    dialog.get_by_role("button", name="Save", exact=True).click()
+    dialog.wait_for(state="hidden", timeout=READY_TIMEOUT_MS)
+    # The notice "Saved “AAAA…”" keeps its close button inside the window.
+    close = page.locator("#status .status-close")
+    box, width = close.bounding_box(), page.viewport_size["width"]
+    assert box is not None and box["x"] + box["width"] <= width
+    no_errors(watched)
+
+
 def open_gallery(page):
     page.keyboard.press("g")
     dialog = page.get_by_role("dialog", name="Gallery")
@@ -123,8 +143,13 @@ def test_save_puts_it_in_the_gallery_with_its_thumbnail_and_seed_brings_it_back(
     saves = posted(page, "/api/perturbations")
     first = evolution(page)["shown"][0]
 
-    assert page.get_by_role("button", name="Save…").is_disabled(), "Save needs exactly one pick"
+    save = page.get_by_role("button", name="Save…")
+    assert save.get_attribute("aria-disabled") == "true", "Save needs exactly one pick"
+    save.click(force=True)  # (Playwright waits for aria-disabled to clear) says why where a touch screen shows it
+    assert "Pick the shape first" in page.locator("#status").text_content()
+    assert page.get_by_role("dialog", name="Save to the gallery").is_hidden()
     page.keyboard.press("1")
+    assert save.get_attribute("aria-disabled") == "false"
     save_picked(page, XSS, note="<b>bold?</b>\nsecond line")
     body = saves[0]
     assert body["genome"] == first["genome"]

@@ -149,6 +149,14 @@ def test_the_history_strip_shows_each_generations_picks_and_a_branch_as_a_fork(w
     page.locator("#history button[data-generation='2']").click()
     wait_idle(page)
     assert state(page)["generation"] == 2 and frames == 3
+    # From the keyboard: the focus stays on the tile now on show (found from outside:
+    # it fell to the page, so the next Tab started again from the top).
+    page.locator("#history button[data-generation='2']").focus()
+    page.keyboard.press("ArrowLeft")
+    page.keyboard.press("Enter")
+    page.wait_for_function("() => window.__shapebreeder.state().generation === 1")
+    wait_idle(page)
+    page.wait_for_function("() => document.activeElement?.matches(\"#history button[data-generation='1']\")")
     page.goto(f"{live_server}/#/evolution/{branch['id']}")
     wait_idle(page)
     page.locator("#history .history-fork").click()

@@ -156,6 +156,16 @@ describe('parseModel', () => {
     await expect(parseModel(header, 'stl')).rejects.toThrow(/1,000,000,000 triangles but holds 1/);
   });
 
+  it('refuses a .gltf whose buffers are other files without asking for them', async () => {
+    const gltf = JSON.stringify({
+      asset: { version: '2.0' },
+      buffers: [{ uri: 'skinned.bin', byteLength: 36 }],
+      images: [{ uri: 'data:image/png;base64,AAAA' }],
+    });
+    await expect(parseModel(gltf, 'gltf')).rejects.toThrow(/refers to other files \(“skinned\.bin”\)/);
+    await expect(parseModel(new TextEncoder().encode(gltf).buffer, 'gltf')).rejects.toThrow(/skinned\.bin/);
+  });
+
   it('explains JSON that is not a three.js model', async () => {
     await expect(parseModel('{"hello": 1}', 'json')).rejects.toThrow(/not a three.js model/);
     await expect(parseModel('{ nope', 'json')).rejects.toThrow(/not JSON/);

@@ -170,6 +170,7 @@ async function parseGltf(data: string | ArrayBuffer): Promise<Object3D> {
     // its worker never answers): use the decoder compiled to plain JavaScript instead.
     if (!webAssemblyAllowed()) (draco as unknown as { decoderConfig: { type?: string } }).decoderConfig.type = 'js';
   }
+  requireEmbedded(data);
   const loader = new GLTFLoader();
   loader.setDRACOLoader(draco);
   let gltf;
@@ -177,7 +178,7 @@ async function parseGltf(data: string | ArrayBuffer): Promise<Object3D> {
     gltf = await withTimeout(loader.parseAsync(data, ''), PARSE_TIMEOUT_MS);
   } catch (error) {
     const message = messageOf(error);
-    if (/fetch for|responded with|Failed to fetch/i.test(message)) {
+    if (/fetch for|responded with|Failed to fetch|Failed to load (buffer|texture)/i.test(message)) {
       throw new ModelFileError(`it refers to other files (${message}); load a .glb, or a .gltf with its buffers embedded.`);
     }
     throw error;
@@ -185,6 +186,35 @@ async function parseGltf(data: string | ArrayBuffer): Promise<Object3D> {
   const scene = gltf.scene ?? gltf.scenes[0];
   if (scene === undefined) throw new ModelFileError('the glTF file has no scene.');
   return scene;
+}
+
+/**
+ * A .gltf whose buffers or images are other files cannot be read from one file: said
+ * before GLTFLoader asks this server for them by name (found from outside: a 404 and
+ * the loader's own words, "Failed to load buffer").
+ */
+function requireEmbedded(data: string | ArrayBuffer): void {
+  const bytes = typeof data === 'string' ? null : new Uint8Array(data, 0, Math.min(4, data.byteLength));
+  if (bytes !== null && bytes.length === 4 && String.fromCharCode(...bytes) === 'glTF') return; // binary: .glb
+  let json: unknown;
+  try {
+    json = JSON.parse(typeof data === 'string' ? data : new TextDecoder().decode(data));
+  } catch {
+    return; // GLTFLoader says what is wrong with it
+  }
+  if (!isObject(json)) return;
+  const uris: string[] = [];
+  for (const list of [json['buffers'], json['images']]) {
+    if (!Array.isArray(list)) continue;
+    for (const item of list) {
+      const uri = isObject(item) ? item['uri'] : undefined;
+      if (typeof uri === 'string' && !uri.startsWith('data:')) uris.push(uri);
+    }
+  }
+  if (uris.length > 0) {
+    const named = uris.slice(0, 3).map((uri) => `“${uri.slice(0, 60)}”`).join(', ');
+    throw new ModelFileError(`it refers to other files (${named}); load a .glb, or a .gltf with its buffers embedded.`);
+  }
 }
 
 /** Whether this page may compile WebAssembly (its CSP may forbid it). */

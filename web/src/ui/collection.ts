@@ -220,10 +220,17 @@ export class Collection {
   private refreshButtons(): void {
     const why = this.whyNoPick();
     const busy = this.host.breeding.state.busy !== null;
-    this.buttons.save.disabled = why !== null || busy;
-    this.buttons.save.title = why ?? 'Save the picked shape to the public gallery (K)';
-    this.buttons.export.disabled = why !== null || busy;
-    this.buttons.export.title = why ?? 'Its shader (three.js, GLSL, Godot, Unity, Unreal), its mesh, one loop as animated GLB or video, and files to 3D print (E; X downloads the GLB)';
+    // Without one pick they look unavailable but still answer a click or a tap with
+    // why (openSave, openExport): a disabled button says it only in a tooltip, which
+    // a touch screen never shows (found from outside).
+    for (const [control, title] of [
+      [this.buttons.save, 'Save the picked shape to the public gallery (K)'],
+      [this.buttons.export, 'Its shader (three.js, GLSL, Godot, Unity, Unreal), its mesh, one loop as animated GLB or video, and files to 3D print (E; X downloads the GLB)'],
+    ] as const) {
+      control.disabled = busy;
+      control.setAttribute('aria-disabled', String(why !== null));
+      control.title = why ?? title;
+    }
   }
 
   // --- save and export -------------------------------------------------------------

@@ -33,6 +33,8 @@ export class HistoryStrip {
   private readonly observer: IntersectionObserver;
   private readonly queue: Tile[] = [];
   private readonly tiles = new Map<Element, Tile>();
+  /** A tile was chosen since the strip was last drawn (its focus is to come back). */
+  private keyed = false;
   private drawing = false;
   private shownKey = '';
   private token = 0;
@@ -101,11 +103,16 @@ export class HistoryStrip {
         items.push(el('li', {}, tile.button));
       }
     });
+    // A tile chosen from the keyboard is replaced here: keep the focus in the strip,
+    // on the tile now on show, or the next Tab starts again from the top of the page.
+    const hadFocus = this.list.contains(document.activeElement) || (document.activeElement === document.body && this.keyed);
+    this.keyed = false;
     this.list.replaceChildren(...items);
     for (const tile of this.tiles.values()) this.observer.observe(tile.button);
     const focus = current ?? this.list.querySelector('button:last-of-type');
     if (focus instanceof HTMLButtonElement) {
       focus.tabIndex = 0;
+      if (hadFocus) focus.focus({ preventScroll: true });
       // The newest is last: at the latest, the strip shows its end.
       if (focus.classList.contains('latest')) this.root.scrollLeft = this.root.scrollWidth;
       else focus.scrollIntoView({ block: 'nearest', inline: 'nearest' });
@@ -124,7 +131,10 @@ export class HistoryStrip {
     button.append(el('span', { className: 'visually-hidden' }, ' Generation '), el('span', { className: 'history-number' }, String(number)));
     button.append(el('span', { className: 'history-about visually-hidden' }, latest ? ', the latest' : this.about.get(keyOf(tile)) ?? ''));
     button.title = latest ? `Generation ${number}: the latest` : `Generation ${number}: go back here`;
-    button.addEventListener('click', () => this.actions.go(id, latest ? null : number));
+    button.addEventListener('click', () => {
+      this.keyed = true;
+      this.actions.go(id, latest ? null : number);
+    });
     this.tiles.set(button, tile);
     return tile;
   }

@@ -4,6 +4,9 @@
 import type { Individual } from '../data/api';
 import { button, el, modal } from './dom';
 
+/** Control, format and private-use characters but tab, newline and the joiners U+200C, U+200D. */
+const INVISIBLE = /(?![\t\n\u200c\u200d])[\p{Cc}\p{Cf}\p{Co}]/u;
+
 export interface SaveRequest {
   individual: Individual;
   /** The thumbnail PNG that will be sent, as a data: URL. */
@@ -96,6 +99,13 @@ export class SaveDialog {
     if (name === '') {
       this.showError('Give it a name.');
       return;
+    }
+    // The server's rule (schemas.clean_label), said in words before it says it in a 422.
+    for (const [label, text] of [['name', name], ['note', this.note.value.trim()]] as const) {
+      if (INVISIBLE.test(text)) {
+        this.showError(`The ${label} holds an invisible character (such as a zero-width space or a direction override): take it out.`);
+        return;
+      }
     }
     this.submit.disabled = true;
     this.submit.textContent = 'Saving…';
