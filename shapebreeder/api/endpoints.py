@@ -107,7 +107,10 @@ def endpoint(
     content_type: str | tuple[str, ...] = JSON_TYPE,
     links: dict[str, tuple[str, dict, Any]] | None = None,
     owner_token: bool = False,
+    location: str | None = None,
 ) -> Callable:
+    """``location``: for a 201, where the resource made is read, e.g.
+    ``/api/evolutions/{id}`` (filled from the response's fields), sent as Location."""
     spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type,
                         links=links, owner_token=owner_token)
     REGISTRY.append(spec)
@@ -129,7 +132,10 @@ def endpoint(
                 return result
             if isinstance(result, BaseModel):
                 payload = result.model_dump(mode="json")
-                return Response(json.dumps(payload, separators=(",", ":")), status=status, mimetype=JSON_TYPE)
+                response = Response(json.dumps(payload, separators=(",", ":")), status=status, mimetype=JSON_TYPE)
+                if location is not None:
+                    response.headers["Location"] = location.format(**payload)
+                return response
             return result
 
         blueprint.add_url_rule(rule, view_func=wrapper, methods=[method])

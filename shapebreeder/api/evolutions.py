@@ -129,7 +129,8 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 
 
 @endpoint(bp, "POST", "/evolutions", "Start an evolution (generation 0, nine shown)",
-          body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON)
+          body=CreateEvolutionIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON,
+          location="/api/evolutions/{id}")
 def create(body: CreateEvolutionIn):
     model_id = body.params.model_id or DEFAULT_MODEL_ID
     params = engine.Params.from_json(body.params.engine_json())
@@ -182,7 +183,8 @@ def step(evolution_id: str, body: StepIn):
 
 
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/seeds", "Put a perturbation or genome into the population",
-          body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409), links=GOING_ON)
+          body=SeedIn, response=EvolutionOut, status=201, errors=(404, 409), links=GOING_ON,
+          location="/api/evolutions/{id}")
 def add_seed(evolution_id: str, body: SeedIn):
     record = store.load(database(), evolution_id)
     genome = _seed_genome(body.perturbation_id, body.genome)
@@ -210,7 +212,8 @@ def generation(evolution_id: str, number: int):
 
 
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/branches", "A new evolution going on from an earlier generation",
-          body=BranchIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON)
+          body=BranchIn, response=EvolutionOut, status=201, errors=(404,), links=GOING_ON,
+          location="/api/evolutions/{id}")
 def branch(evolution_id: str, body: BranchIn):
     source = store.load(database(), evolution_id)
     row = store.load_generation(database(), evolution_id, body.generation)

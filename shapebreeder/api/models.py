@@ -55,7 +55,7 @@ def get_model(model_id: str):
               "delete": ("models_delete_model", {"model_id": "$response.body#/id",
                                                   "header.Authorization": "Bearer {$response.body#/owner_token}"}, None),
               "evolve_on_it": ("evolutions_create", {}, {"params": {"model_id": "$response.body#/id"}}),
-          })
+          }, location="/api/models/{id}")
 def upload(body: ModelIn):
     mesh = parse_model(body.model)
     require_surface(mesh)

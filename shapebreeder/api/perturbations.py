@@ -56,10 +56,13 @@ def _utc(value):
 def _decode_thumbnail(text: str | None) -> bytes | None:
     if text is None:
         return None
-    if text.startswith("data:"):
+    if text[:5].lower() == "data:":
         header, _, text = text.partition(",")
-        if header != "data:image/png;base64":
+        # A media type and its parameters are case-insensitive (RFC 2397).
+        if header.lower().replace(" ", "") != "data:image/png;base64":
             raise Problem(422, "Invalid thumbnail", "thumbnail must be a PNG (data:image/png;base64,...)")
+    # MIME base64 breaks its lines; whitespace carries nothing.
+    text = "".join(text.split())
     try:
         data = base64.b64decode(text, validate=True)
     except (binascii.Error, ValueError):
@@ -121,7 +124,8 @@ def list_perturbations(query: PerturbationQuery):
 
 
 @endpoint(bp, "POST", "/perturbations", "Save a perturbation to the gallery; returns its owner token",
-          body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,), links=SAVED)
+          body=PerturbationIn, response=PerturbationCreated, status=201, errors=(404,), links=SAVED,
+          location="/api/perturbations/{id}")
 def create(body: PerturbationIn):
     genome = simplify_genome(validate_genome(body.genome.as_json()))
     thumbnail = _decode_thumbnail(body.thumbnail)

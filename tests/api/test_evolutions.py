@@ -9,6 +9,16 @@ def start(client, **params):
     return response.get_json()
 
 
+def test_what_is_made_says_where_it_is_read(client):
+    made = client.post("/api/evolutions", json={"params": {"population": 9}})
+    assert made.status_code == 201 and made.headers["Location"] == f"/api/evolutions/{made.get_json()['id']}"
+    assert client.get(made.headers["Location"]).get_json()["id"] == made.get_json()["id"]
+    branch = client.post(f"{made.headers['Location']}/branches", json={"generation": 0})
+    assert branch.headers["Location"] == f"/api/evolutions/{branch.get_json()['id']}"
+    saved = client.post("/api/perturbations", json={"name": "n", "genome": {"mode": "uniform", "trees": ["x"]}})
+    assert client.get(saved.headers["Location"]).get_json()["name"] == "n"
+
+
 def test_empty_body_starts_with_defaults(client):
     body = start(client)
     assert body["generation"] == 0 and len(body["id"]) >= 22

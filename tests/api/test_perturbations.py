@@ -30,6 +30,16 @@ def save(client, name="wave", genome=GENOME, **extra):
     return response.get_json()
 
 
+def test_a_thumbnail_data_url_in_any_case_and_mime_base64_lines_reads_the_same(client):
+    png = tiny_png()
+    payload = png.partition(",")[2]
+    wrapped = "\r\n".join(payload[k : k + 76] for k in range(0, len(payload), 76))
+    for thumbnail in ("DATA:image/PNG;Base64," + payload, "data:image/png;base64," + wrapped):
+        created = save(client, thumbnail=thumbnail)
+        stored = client.get(client.get(f"/api/perturbations/{created['id']}").get_json()["thumbnail_url"])
+        assert stored.status_code == 200 and stored.data == base64.b64decode(payload)
+
+
 def test_save_read_and_thumbnail(client):
     created = save(client, note="a note", model_id="human", thumbnail=tiny_png())
     assert created["text"] == "sin(y * t)" and created["owner_token"]
