@@ -166,6 +166,13 @@ describe('parseModel', () => {
     await expect(parseModel(new TextEncoder().encode(gltf).buffer, 'gltf')).rejects.toThrow(/skinned\.bin/);
   });
 
+  it('says a picture renamed .obj is not text, and OBJ text renamed .stl is not an STL', async () => {
+    const png = new Uint8Array([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0, 0, 0, 13, 0x49, 0x48, 0x44, 0x52]).buffer;
+    await expect(parseModel(png, 'obj')).rejects.toThrow(/not a text file, so not an OBJ/);
+    const obj = new TextEncoder().encode('# a cube\n' + 'v 0 0 0\nv 1 0 0\nv 0 1 0\n'.repeat(8) + 'f 1 2 3\n').buffer;
+    await expect(parseModel(obj, 'stl')).rejects.toThrow(/text but not an ASCII STL/);
+  });
+
   it('explains JSON that is not a three.js model', async () => {
     await expect(parseModel('{"hello": 1}', 'json')).rejects.toThrow(/not a three.js model/);
     await expect(parseModel('{ nope', 'json')).rejects.toThrow(/not JSON/);

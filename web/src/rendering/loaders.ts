@@ -107,6 +107,7 @@ export async function parseModel(data: string | ArrayBuffer, format: ModelFormat
       return parseThreeJson(typeof data === 'string' ? data : new TextDecoder().decode(data));
     case 'obj': {
       const { OBJLoader } = await import('three/addons/loaders/OBJLoader.js');
+      if (typeof data !== 'string') requireText(data, 'OBJ');
       const text = objText(typeof data === 'string' ? data : new TextDecoder().decode(data));
       return new OBJLoader().parse(text);
     }
@@ -335,10 +336,23 @@ function requireDrawable(geometry: BufferGeometry): void {
  * (or not an STL): said so, before STLLoader sizes its arrays by that count (a
  * header saying a billion gave "Invalid typed array length"). ASCII STL passes.
  */
+/**
+ * A text format's file that is not text (a picture renamed .obj): said so, not "no
+ * mesh with triangles" (found from outside).  NUL bytes never occur in OBJ text.
+ */
+function requireText(data: ArrayBuffer, format: string): void {
+  const head = new Uint8Array(data, 0, Math.min(data.byteLength, 4096));
+  if (head.includes(0)) throw new ModelFileError(`this is not a text file, so not an ${format} file.`);
+}
+
 function requireWholeBinaryStl(data: ArrayBuffer): void {
   if (data.byteLength < 84) return; // STLLoader reads it as ASCII or finds nothing
   const start = new TextDecoder().decode(new Uint8Array(data, 0, Math.min(data.byteLength, 256)));
   if (/^\s*solid[\s\S]*facet/.test(start)) return; // ASCII (a binary header may also begin "solid")
+  // Text that is not an ASCII STL (an OBJ renamed .stl) would be read as a binary header.
+  if (/^[\x09\x0a\x0d\x20-\x7e]*$/.test(start) && !/^\s*solid/.test(start)) {
+    throw new ModelFileError('this is text but not an ASCII STL (which begins “solid”), nor a binary STL.');
+  }
   const triangles = new DataView(data).getUint32(80, true);
   const room = Math.floor((data.byteLength - 84) / 50);
   if (triangles > room) {
