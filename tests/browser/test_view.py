@@ -228,3 +228,15 @@ def test_a_gallery_card_shows_its_lineage(watched, live_server):
     assert steps.count() == 2
     assert [steps.nth(i).get_attribute("title") for i in range(2)] == [f"#{grand['id']} grandparent", f"#{parent['id']} parent"]
     no_errors(watched)
+
+
+def test_a_short_window_scrolls_rather_than_squeezing_the_nine(watched, live_server):
+    # Found from outside: at 500 x 400 the stacked controls left the grid 32 px high.
+    page = watched.page
+    evolution = api(live_server, "POST", "/api/evolutions", {"params": {**FAST, "seed": 12}})
+    page.set_viewport_size({"width": 500, "height": 400})
+    open_evolution(page, live_server, evolution["id"])
+    wait_idle(page)
+    height, scroll = page.evaluate("[document.getElementById('view').clientHeight, document.documentElement.scrollHeight]")
+    assert height >= 200 and scroll > 400, (height, scroll)
+    no_errors(watched)
