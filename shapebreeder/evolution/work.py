@@ -19,16 +19,17 @@ from contextlib import contextmanager
 
 from .errors import TooMuchWork
 
-_DEADLINE: contextvars.ContextVar[tuple[float, float] | None] = contextvars.ContextVar(
-    "shapebreeder_work_deadline", default=None
-)
+# [end in thread CPU seconds, the limit, calls until the clock is read again]: the
+# clock is a system call (about 1 us), and check() runs once a node evaluated.
+_DEADLINE: contextvars.ContextVar[list | None] = contextvars.ContextVar("shapebreeder_work_deadline", default=None)
+EVERY = 32
 
 
 @contextmanager
 def limit(seconds: float | None) -> Iterator[None]:
     """Within the block, ``check()`` stops work past ``seconds`` of this thread's CPU
     time (None: no limit)."""
-    token = _DEADLINE.set(None if seconds is None else (time.thread_time() + seconds, seconds))
+    token = _DEADLINE.set(None if seconds is None else [time.thread_time() + seconds, seconds, 0])
     try:
         yield
     finally:
@@ -36,7 +37,14 @@ def limit(seconds: float | None) -> Iterator[None]:
 
 
 def check() -> None:
-    """Raise TooMuchWork if the current limit has passed."""
+    """Raise TooMuchWork if the current limit has passed (the clock is read every
+    EVERY calls)."""
     deadline = _DEADLINE.get()
-    if deadline is not None and time.thread_time() > deadline[0]:
+    if deadline is None:
+        return
+    if deadline[2] > 0:
+        deadline[2] -= 1
+        return
+    deadline[2] = EVERY
+    if time.thread_time() > deadline[0]:
         raise TooMuchWork(deadline[1])
