@@ -125,6 +125,14 @@ def test_dialogs_fit_a_phone_and_a_tap_shows_a_whole_equation(phone, live_server
         assert box["x"] + box["width"] <= PHONE["width"] and box["y"] + box["height"] <= PHONE["height"], (name, box)
         assert page.evaluate("document.documentElement.scrollWidth") <= PHONE["width"], name
         assert dialog.evaluate("d => d.scrollWidth <= d.clientWidth"), f"{name} scrolls sideways"
+        # Every control inside the window and of a usable size (found from outside: the
+        # gallery's search box was 45 px wide, Export's "Unreal" tab off the edge).
+        for control in dialog.locator("[role=tab], input[type=search]").all():
+            where = control.bounding_box()
+            assert where is not None and where["x"] + where["width"] <= PHONE["width"], (name, where)
+            assert where["width"] >= 44, (name, where)
+        if name == "Gallery":
+            assert dialog.locator("input[type=search]").bounding_box()["width"] >= 200
         page.keyboard.press("Escape")
         dialog.wait_for(state="hidden")
     assert phone.page_errors == [] and phone.console_errors == []
