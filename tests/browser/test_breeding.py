@@ -678,3 +678,28 @@ def test_a_cell_marked_not_like_this_goes_with_the_next_step(watched: Watched, l
     dialog.wait_for()
     assert "not like this" in (dialog.text_content() or "")
     no_errors(watched)
+
+
+def test_the_bare_address_offers_to_go_on_with_the_last_run(watched: Watched, live_server):
+    # Found from outside: a person who closed the tab could only get back through a
+    # link they may not have kept.
+    page = start(watched, live_server)
+    first = state(page)["evolutionId"]
+    page.keyboard.press("1")
+    page.keyboard.press("Enter")
+    wait_idle(page, 1)
+    page.goto(live_server + "/")
+    page.wait_for_function("() => window.__shapebreeder !== undefined")
+    dialog = page.get_by_role("dialog", name="Start an evolution")
+    dialog.wait_for()
+    resume = dialog.get_by_role("button", name="Go on with your last run")
+    assert "generation 1" in dialog.text_content()
+    resume.click()
+    dialog.wait_for(state="hidden")
+    resumed = wait_idle(page, 1)
+    assert resumed["evolutionId"] == first and page.evaluate("location.hash") == f"#/evolution/{first}"
+    # With a run on show, the dialog (N) starts a new one and offers nothing to resume.
+    page.keyboard.press("n")
+    dialog.wait_for()
+    assert resume.is_hidden()
+    no_errors(watched)

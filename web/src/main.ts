@@ -17,6 +17,7 @@ import type { GridInfo } from './rendering/grid';
 import { CELL_COUNT } from './rendering/layout';
 import type { Rect } from './rendering/layout';
 import { evolutionHash, parseEvolutionHash } from './data/route';
+import { lastRun, rememberRun } from './data/recent';
 import { StepTimer } from './data/timing';
 import type { StepTiming } from './data/timing';
 import { CellOverlays } from './ui/cellOverlays';
@@ -222,6 +223,10 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
   }
   if (state.evolution !== previous.evolution || state.viewing !== previous.viewing) void historyStrip.show(state.evolution, state.viewing);
   hooks.evolutionId = state.evolution?.id ?? null;
+  if (state.evolution !== null && state.evolution !== previous.evolution) {
+    rememberRun({ id: state.evolution.id, generation: state.evolution.generation });
+    startDialog.offerResume(null, () => undefined); // this run is on show now
+  }
   updateHash(state, previous);
   if (state.notice !== previous.notice || state.busy !== previous.busy) showNotice(state);
   panel.showBreeding(state);
@@ -487,6 +492,11 @@ function byId(id: string): HTMLElement {
 }
 
 const route = parseEvolutionHash(location.hash);
-if (route === null) startDialog.open(null, false);
-else void breeding.open(route.id, route.generation);
+if (route === null) {
+  startDialog.open(null, false);
+  const last = lastRun();
+  if (last !== null) startDialog.offerResume(`(generation ${last.generation})`, () => void breeding.open(last.id, null));
+} else {
+  void breeding.open(route.id, route.generation);
+}
 requestAnimationFrame(frame);

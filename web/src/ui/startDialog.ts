@@ -35,6 +35,20 @@ export class StartDialog {
   }
 
   /**
+   * Offer to go on with the run this browser last had on show (`about` says which),
+   * or stop offering (null). Choosing it closes the dialog, cancellable or not.
+   */
+  offerResume(about: string | null, resume: () => void): void {
+    const line = byId('start-resume');
+    line.hidden = about === null;
+    byId('start-resume-about').textContent = about ?? '';
+    (byId('start-resume-button') as HTMLButtonElement).onclick = () => {
+      this.dialog.close();
+      resume();
+    };
+  }
+
+  /**
    * Open with the fields set from `params` (the current evolution's, so a new run
    * starts like the last; the seed is left blank for a fresh one). `cancellable`
    * is false when there is nothing behind the dialog to go back to.
