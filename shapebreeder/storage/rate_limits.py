@@ -31,6 +31,8 @@ _HIT = text(
     "expires_at = CASE WHEN rate_limit_counts.expires_at <= :now THEN :expires ELSE rate_limit_counts.expires_at END "
     "RETURNING hits"
 )
+_GET = text("SELECT hits FROM rate_limit_counts WHERE key = :key AND expires_at > :now")
+_EXPIRY = text("SELECT expires_at FROM rate_limit_counts WHERE key = :key")
 SWEEP_SHARE = 0.01  # of hits that also delete the expired windows of every client
 
 
@@ -52,21 +54,25 @@ class DatabaseStorage(Storage):
 
     def incr(self, key: str, expiry: float, amount: int = 1) -> int:
         now = time.time()
-        with self.database.session(write=True) as session:
-            hits = session.execute(_HIT, {"key": key, "amount": amount, "expires": now + expiry, "now": now}).scalar_one()
+        # A connection, not an ORM session (a third of the cost); the upsert is the
+        # transaction's first statement, so SQLite's deferred BEGIN takes the write
+        # lock at once and waits its busy timeout like any writer.
+        with self.database.engine.begin() as connection:
+            hits = connection.execute(_HIT, {"key": key, "amount": amount, "expires": now + expiry, "now": now}).scalar_one()
             if random.random() < SWEEP_SHARE:
-                session.execute(delete(RateLimitCount).where(RateLimitCount.expires_at <= now))
+                connection.execute(delete(RateLimitCount).where(RateLimitCount.expires_at <= now))
         return int(hits)
 
+    # Reads through a connection too: the response's X-RateLimit headers ask for both
+    # after every counted write, and ORM sessions made them most of the store's cost.
     def get(self, key: str) -> int:
-        with self.database.session() as session:
-            hits = session.scalar(select(RateLimitCount.hits).where(
-                RateLimitCount.key == key, RateLimitCount.expires_at > time.time()))
+        with self.database.engine.connect() as connection:
+            hits = connection.scalar(_GET, {"key": key, "now": time.time()})
         return int(hits or 0)
 
     def get_expiry(self, key: str) -> float:
-        with self.database.session() as session:
-            expires = session.scalar(select(RateLimitCount.expires_at).where(RateLimitCount.key == key))
+        with self.database.engine.connect() as connection:
+            expires = connection.scalar(_EXPIRY, {"key": key})
         return float(expires) if expires is not None else time.time()
 
     def check(self) -> bool:
