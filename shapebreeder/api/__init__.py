@@ -20,7 +20,8 @@ MAX_BODY_BYTES = 50 * 1024 * 1024 + 64 * 1024  # a 50 MB model plus its envelope
 
 
 def work_seconds() -> float:
-    """SHAPEBREEDER_WORK_SECONDS: the CPU time one request's breeding may take (default 10)."""
+    """SHAPEBREEDER_WORK_SECONDS: the CPU time, and the wall time, one request's breeding
+    may take (default 10)."""
     raw = os.environ.get("SHAPEBREEDER_WORK_SECONDS", "10")
     try:
         seconds = float(raw)

@@ -20,7 +20,7 @@ def database() -> Database:
 
 
 def limited_work():
-    """Breeding within the app's WORK_SECONDS of CPU time (evolution/work.py)."""
+    """Breeding within the app's WORK_SECONDS of CPU time and of wall time (evolution/work.py)."""
     return work.limit(current_app.config.get("WORK_SECONDS"))
 
 

@@ -35,4 +35,4 @@ class TooMuchWork(EvolutionError):
 
     def __init__(self, seconds: float):
         self.seconds = seconds
-        super().__init__(f"breeding took more than {seconds:g} s of CPU time and was stopped")
+        super().__init__(f"breeding took more than {seconds:g} s and was stopped")

@@ -5,9 +5,11 @@ asked for, but what a generation costs also grows with the trees (three in mode
 axes, hundreds of nodes when they start deep): a step within the estimate took a
 minute, found from outside.  So the engine also stops itself: ``with limit(s):``
 around a call makes ``check()`` raise ``TooMuchWork`` once the calling thread has
-used more than ``s`` seconds of CPU.  Thread CPU time, so that waiting for the
-other threads of a busy worker does not count against a request.  The limit lives
-in a context variable for the call only: nothing outlives the request.
+used more than ``s`` seconds of CPU, or ``s`` seconds have passed on the wall clock.
+The CPU bound says what a request costs; the wall bound says how long it holds a
+thread: with four threads a worker on two cores, eight heavy requests each took
+80 s to spend 10 s of CPU, and the health check waited as long (found from outside).
+The limit lives in a context variable for the call only: nothing outlives the request.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ from contextlib import contextmanager
 
 from .errors import TooMuchWork
 
-# [end in thread CPU seconds, the limit, calls until the clock is read again]: the
-# clock is a system call (about 1 us), and check() runs once a node evaluated.
+# [end in thread CPU seconds, the limit, calls until the clocks are read again, end on
+# the monotonic clock]: the CPU clock is a system call (about 1 us), and check() runs
+# once a node evaluated.
 _DEADLINE: contextvars.ContextVar[list | None] = contextvars.ContextVar("shapebreeder_work_deadline", default=None)
 EVERY = 32
 
@@ -28,8 +31,9 @@ EVERY = 32
 @contextmanager
 def limit(seconds: float | None) -> Iterator[None]:
     """Within the block, ``check()`` stops work past ``seconds`` of this thread's CPU
-    time (None: no limit)."""
-    token = _DEADLINE.set(None if seconds is None else [time.thread_time() + seconds, seconds, 0])
+    time or of the wall clock (None: no limit)."""
+    token = _DEADLINE.set(None if seconds is None
+                          else [time.thread_time() + seconds, seconds, 0, time.monotonic() + seconds])
     try:
         yield
     finally:
@@ -46,5 +50,5 @@ def check() -> None:
         deadline[2] -= 1
         return
     deadline[2] = EVERY
-    if time.thread_time() > deadline[0]:
+    if time.thread_time() > deadline[0] or time.monotonic() > deadline[3]:
         raise TooMuchWork(deadline[1])

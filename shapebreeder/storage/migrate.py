@@ -24,7 +24,10 @@ def alembic_config() -> Config:
 def upgrade(database: Database) -> None:
     """Bring the schema to the newest revision and make sure the samples exist."""
     config = alembic_config()
-    with database.engine.begin() as connection:
+    # On SQLite the migration is one writer among those that may start at once:
+    # BEGIN IMMEDIATE waits its turn (a deferred BEGIN failed at once with "database
+    # is locked" when three servers started on a new file; found from outside).
+    with database.engine.execution_options(sqlite_immediate=True).begin() as connection:
         if connection.dialect.name == "postgresql":
             connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _MIGRATION_LOCK})
         config.attributes["connection"] = connection

@@ -20,11 +20,14 @@ def test_breeding_past_the_limit_stops_and_leaves_the_state_as_it_was(state):
     assert step(state, [state.shown_ids[0]], generations=5).generation == 5
 
 
-def test_the_limit_counts_this_threads_cpu_not_the_wall_clock(state):
-    with work.limit(0.5):
-        time.sleep(0.6)  # no CPU spent: still within the limit
-        work.check()
-        assert step(state, [state.shown_ids[0]]).generation == 1
+def test_the_limit_counts_the_wall_clock_too(state):
+    # A request that waits for the other threads of a busy worker holds its own thread
+    # all the while (found from outside: 80 s for 10 s of CPU, eight at once).
+    with work.limit(0.3):
+        work.check()  # well within it
+        time.sleep(0.4)  # no CPU spent, but the time has passed
+        with pytest.raises(TooMuchWork):
+            step(state, [state.shown_ids[0]], generations=3)
 
 
 def test_starting_a_large_population_is_bounded_too():

@@ -33,3 +33,22 @@ def test_sqlite_runs_in_wal_mode(sqlite_url):
         assert connection.exec_driver_sql("PRAGMA integrity_check").scalar() == "ok"
     assert "perturbations" in inspect(database.engine).get_table_names()
     database.dispose()
+
+
+def test_servers_starting_together_on_a_new_sqlite_file_all_upgrade_it(tmp_path):
+    # Found from outside: a deferred BEGIN failed at once with "database is locked"
+    # for 5 of 24 init-db runs started three at a time; now each waits its turn.
+    import subprocess
+    import sys
+
+    for round_ in range(3):
+        url = f"sqlite:///{tmp_path / f'race-{round_}.sqlite3'}"
+        runs = [subprocess.Popen([sys.executable, "-m", "shapebreeder", "init-db", "--database", url],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(3)]
+        for run in runs:
+            out, err = run.communicate(timeout=120)
+            assert run.returncode == 0, err[-2000:]
+        database = Database(url)
+        with database.engine.connect() as connection:
+            assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0005"
+        database.dispose()
