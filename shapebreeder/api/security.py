@@ -106,7 +106,8 @@ class _StoreDown(logging.Filter):
         if record.exc_info and record.exc_info[1] is not None:
             error = record.exc_info[1]
             record.msg = "rate limit store unreachable, request let through uncounted: %s: %s"
-            record.args = (type(error).__name__, str(error)[:200])
+            # One line: SQLAlchemy's message goes on with the SQL and a link on lines of their own.
+            record.args = (type(error).__name__, (str(error).splitlines() or [""])[0][:200])
             record.exc_info, record.exc_text = None, None
             record.levelno, record.levelname = logging.WARNING, "WARNING"
         return True

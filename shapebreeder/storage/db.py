@@ -12,6 +12,8 @@ from sqlalchemy.orm import Session, sessionmaker
 
 DEFAULT_DATABASE_PATH = Path("instance") / "shapebreeder.sqlite3"
 
+SQLITE_BUSY_TIMEOUT_MS = 15000  # how long a SQLite writer waits its turn
+
 
 def default_url() -> str:
     """SHAPEBREEDER_DATABASE_URL, or a SQLite file under ./instance."""
@@ -47,7 +49,7 @@ def make_engine(url: str) -> Engine:
             cursor.execute("PRAGMA journal_mode=WAL")
             cursor.execute("PRAGMA synchronous=NORMAL")
             cursor.execute("PRAGMA foreign_keys=ON")
-            cursor.execute("PRAGMA busy_timeout=15000")
+            cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
             cursor.close()
 
         @event.listens_for(engine, "begin")

@@ -14,14 +14,16 @@ room for one more.
 
 from __future__ import annotations
 
+import hashlib
 import random
 import time
+from contextlib import contextmanager
 
 from limits.storage import Storage
 from sqlalchemy import delete, func, select, text
 from sqlalchemy.exc import SQLAlchemyError
 
-from .db import Database
+from .db import SQLITE_BUSY_TIMEOUT_MS, Database
 from .tables import RateLimitCount
 
 _HIT = text(
@@ -33,7 +35,13 @@ _HIT = text(
 )
 _GET = text("SELECT hits FROM rate_limit_counts WHERE key = :key AND expires_at > :now")
 _EXPIRY = text("SELECT expires_at FROM rate_limit_counts WHERE key = :key")
-SWEEP_SHARE = 0.01  # of hits that also delete the expired windows of every client
+SWEEP_SHARE = 0.01  # of hits that then delete the expired windows of every client
+SWEEP_BATCH = 1000
+# A store that cannot answer soon fails open (flask-limiter's swallow_errors): waiting
+# out SQLite's 15 s busy timeout, or a PostgreSQL lock without end, held every write
+# and then every thread (found from outside).
+TIMEOUT_MS = 1000
+MAX_KEY = 200  # longer keys (a forged X-Forwarded-For) are hashed to fit the column
 
 
 class DatabaseStorage(Storage):
@@ -54,25 +62,57 @@ class DatabaseStorage(Storage):
 
     def incr(self, key: str, expiry: float, amount: int = 1) -> int:
         now = time.time()
-        # A connection, not an ORM session (a third of the cost); the upsert is the
-        # transaction's first statement, so SQLite's deferred BEGIN takes the write
-        # lock at once and waits its busy timeout like any writer.
-        with self.database.engine.begin() as connection:
-            hits = connection.execute(_HIT, {"key": key, "amount": amount, "expires": now + expiry, "now": now}).scalar_one()
-            if random.random() < SWEEP_SHARE:
-                connection.execute(delete(RateLimitCount).where(RateLimitCount.expires_at <= now))
+        # A connection, not an ORM session (a third of the cost).
+        with self._bounded(write=True) as connection:
+            hits = connection.execute(_HIT, {"key": _fit(key), "amount": amount, "expires": now + expiry,
+                                             "now": now}).scalar_one()
+        if random.random() < SWEEP_SHARE:
+            self._sweep(now)
         return int(hits)
+
+    def _sweep(self, now: float) -> None:
+        """Expired windows deleted in a transaction of their own, rows another sweep
+        holds skipped (two sweeps beside their upserts had deadlocked on PostgreSQL)."""
+        try:
+            with self._bounded(write=True) as connection:
+                expired = select(RateLimitCount.key).where(RateLimitCount.expires_at <= now).limit(SWEEP_BATCH)
+                if not self.database.is_sqlite:  # SQLite's writers take turns anyway
+                    expired = expired.with_for_update(skip_locked=True)
+                connection.execute(delete(RateLimitCount).where(RateLimitCount.key.in_(expired.scalar_subquery())))
+        except SQLAlchemyError:
+            pass  # the next sweep will do
+
+    @contextmanager
+    def _bounded(self, write: bool):
+        """A connection in a transaction that waits at most TIMEOUT_MS for a lock, for
+        this use only: SQLite's busy timeout belongs to the pooled connection (set on
+        the driver's connection before BEGIN, where a writer waits, and set back),
+        PostgreSQL's timeouts to the transaction."""
+        with self.database.engine.connect() as connection:
+            if self.database.is_sqlite:
+                raw = connection.connection.driver_connection
+                raw.execute(f"PRAGMA busy_timeout = {TIMEOUT_MS}")
+                try:
+                    with connection.execution_options(sqlite_immediate=write).begin():
+                        yield connection
+                finally:
+                    raw.execute(f"PRAGMA busy_timeout = {SQLITE_BUSY_TIMEOUT_MS}")
+            else:
+                with connection.begin():
+                    connection.exec_driver_sql(f"SET LOCAL lock_timeout = {TIMEOUT_MS}")
+                    connection.exec_driver_sql(f"SET LOCAL statement_timeout = {2 * TIMEOUT_MS}")
+                    yield connection
 
     # Reads through a connection too: the response's X-RateLimit headers ask for both
     # after every counted write, and ORM sessions made them most of the store's cost.
     def get(self, key: str) -> int:
-        with self.database.engine.connect() as connection:
-            hits = connection.scalar(_GET, {"key": key, "now": time.time()})
+        with self._bounded(write=False) as connection:
+            hits = connection.scalar(_GET, {"key": _fit(key), "now": time.time()})
         return int(hits or 0)
 
     def get_expiry(self, key: str) -> float:
-        with self.database.engine.connect() as connection:
-            expires = connection.scalar(_EXPIRY, {"key": key})
+        with self._bounded(write=False) as connection:
+            expires = connection.scalar(_EXPIRY, {"key": _fit(key)})
         return float(expires) if expires is not None else time.time()
 
     def check(self) -> bool:
@@ -91,4 +131,10 @@ class DatabaseStorage(Storage):
 
     def clear(self, key: str) -> None:
         with self.database.session(write=True) as session:
-            session.execute(delete(RateLimitCount).where(RateLimitCount.key == key))
+            session.execute(delete(RateLimitCount).where(RateLimitCount.key == _fit(key)))
+
+
+def _fit(key: str) -> str:
+    if len(key) <= MAX_KEY:
+        return key
+    return key[:64] + "#sha256:" + hashlib.sha256(key.encode("utf-8", "surrogatepass")).hexdigest()
