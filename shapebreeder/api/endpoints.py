@@ -154,6 +154,7 @@ _ERROR_TITLES = {
     415: "Wrong content type",
     422: "Invalid input",
     429: "Too many requests (rate limit on writes)",
+    503: "The database is not answering",
 }
 
 

@@ -191,8 +191,7 @@ def add_seed(evolution_id: str, body: SeedIn):
     with limited_work():
         state = engine.seed(engine.State.from_json(record.state), genome)
     shown = [individual_json(i) for i in state.shown]
-    store.replace_current(database(), evolution_id, record.version, record.generation, shown, state.to_json())
-    return evolution_out(store.load(database(), evolution_id))
+    return evolution_out(store.replace_current(database(), record, shown, state.to_json()))
 
 
 @endpoint(bp, "GET", "/evolutions/<token:evolution_id>/generations", "Which generations the history holds",

@@ -7,6 +7,7 @@ from flask import Blueprint, jsonify
 from ..expr import glsl, parse
 from ..expr.primitives import CONSTANT_RANGE, PRIMITIVES, VARIABLES
 from ..expr.tree import MAX_DEPTH, MAX_NODES, MODES, Genome, genome_text
+from .context import database
 from .endpoints import endpoint, openapi_document
 from .problems import Problem
 from .schemas import ExpressionOut, Health, ParseIn, PrimitiveOut, PrimitivesOut
@@ -14,8 +15,13 @@ from .schemas import ExpressionOut, Health, ParseIn, PrimitiveOut, PrimitivesOut
 bp = Blueprint("meta", __name__)
 
 
-@endpoint(bp, "GET", "/health", "Liveness", response=Health)
+@endpoint(bp, "GET", "/health", "Liveness: the server answers and its database does (else 503)", response=Health,
+          errors=(503,))
 def health():
+    # One trivial query: a load balancer should take a host whose database is gone
+    # out of rotation (found from outside: "ok" throughout an outage).
+    with database().engine.connect() as connection:
+        connection.exec_driver_sql("SELECT 1")
     return Health(status="ok")
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from flask import Flask, Response, json, request
 from pydantic import ValidationError
+from sqlalchemy.exc import InterfaceError
+from sqlalchemy.exc import OperationalError as DBAPIOperationalError
 from werkzeug.exceptions import HTTPException
 
 from ..evolution import EvolutionError, InvalidParams, InvalidPick, TooMuchWork
@@ -111,6 +113,15 @@ def register_error_handlers(app: Flask) -> None:
         for name, value in error.get_headers():  # Allow on a 405, Retry-After on a 429
             if name.lower() not in ("content-type", "content-length"):
                 response.headers[name] = value
+        return response
+
+    @app.errorhandler(DBAPIOperationalError)
+    @app.errorhandler(InterfaceError)
+    def _database_away(error: Exception):
+        # Not a bug: the database is down, unreachable or held past its lock timeout.
+        app.logger.warning("database unavailable: %s", (str(error).splitlines() or [""])[0][:200])
+        response = problem_response(503, "Service Unavailable", "the database is not answering; try again shortly")
+        response.headers["Retry-After"] = "5"
         return response
 
     @app.errorhandler(Exception)

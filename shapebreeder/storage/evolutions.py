@@ -243,15 +243,16 @@ def advance(
     return replace(record, version=version, generation=generation, updated_at=now, shown=shown, state=state)
 
 
-def replace_current(
-    database: Database, evolution_id: str, expected_version: int, generation: int, shown: list, state: dict
-) -> int:
-    """Replace the current generation's state (e.g. after seeding); return the new version.
+def replace_current(database: Database, record: EvolutionRecord, shown: list, state: dict) -> EvolutionRecord:
+    """Replace the current generation's state (e.g. after seeding) if nobody moved the
+    evolution since ``record`` was read; return the record as written (not read
+    again: a write in between would be reported as this one's).
 
     The generation before, stored as a delta from the state replaced, becomes one
     from the new state."""
+    evolution_id, generation, now = record.id, record.generation, utcnow()
     with database.session(write=True) as session:
-        version = _bump(session, evolution_id, expected_version, generation)
+        version = _bump(session, evolution_id, record.version, generation, now)
         row = session.get(Generation, (evolution_id, generation))
         if row is None:
             raise NotFound("generation", generation)
@@ -269,4 +270,4 @@ def replace_current(
         row.shown = shown
         row.state = pack(state)
         row.state_base = None
-    return version
+    return replace(record, version=version, shown=shown, state=state, updated_at=now)

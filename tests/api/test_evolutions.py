@@ -85,6 +85,9 @@ def test_seed_appears_in_the_next_nine(client):
     saved = client.post("/api/perturbations", json={"name": "s", "genome": {"mode": "uniform", "trees": [["mul", 0.75, ["sin", ["mul", "x", "y"]]]]}}).get_json()
     seeded = client.post(f"/api/evolutions/{body['id']}/seeds", json={"perturbation_id": saved["id"]})
     assert seeded.status_code == 201, seeded.get_json()
+    # The response is the write as made, and what is stored says the same.
+    assert seeded.get_json() == client.get(f"/api/evolutions/{body['id']}").get_json()
+    assert seeded.get_json()["version"] == body["version"] + 1
     stepped = client.post(f"/api/evolutions/{body['id']}/steps", json={"picks": [body["shown"][0]["id"]]}).get_json()
     assert saved["genome"] in [i["genome"] for i in stepped["shown"]] or saved["genome"] in [i["genome"] for i in seeded.get_json()["shown"]]
 

@@ -96,3 +96,17 @@ def test_front_end_splices_the_servers_injection_line():
 
     source = (Path(__file__).resolve().parents[2] / "web" / "src" / "rendering" / "shaders.ts").read_text()
     assert glsl.THREE_INJECTION in source
+
+
+def test_a_database_that_is_gone_is_a_503_not_a_bug():
+    # Found from outside: with PostgreSQL stopped, writes were "500 ... this is a bug"
+    # and /api/health said "ok" throughout. Nothing listens on port 9 here.
+    from shapebreeder.api import create_app
+
+    app = create_app({"DATABASE_URL": "postgresql://nobody:x@127.0.0.1:9/gone", "MIGRATE": False,
+                      "RATE_LIMIT": "off", "TESTING": True})
+    client = app.test_client()
+    for response in (client.get("/api/health"), client.post("/api/evolutions", json={"params": {"population": 9}})):
+        assert response.status_code == 503 and response.mimetype == "application/problem+json"
+        assert "not answering" in response.get_json()["detail"] and response.headers["Retry-After"] == "5"
+    app.extensions["shapebreeder.database"].dispose()
