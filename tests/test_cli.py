@@ -81,3 +81,65 @@ def test_engine_shaders_carry_the_model_normalisation(tmp_path, capsys):
     assert "ShapebreederPerturbation_float" in code and f"SB_SCALE = {scale!r}"[:20] in code
     assert main(["shader", "--perturbation", str(genome_file), "--target", "unreal"]) == 0
     assert "TransformLocalVectorToWorld" in capsys.readouterr().out
+
+
+# --- bad input: one line and a failing status, nothing written (found from outside) ---------
+
+
+def _fails(argv, capsys, says: str) -> None:
+    try:
+        status = main(argv)
+    except SystemExit as stop:  # argparse, and the commands' own refusals
+        status = stop.code if isinstance(stop.code, int) else 1
+        message = str(stop.code) if not isinstance(stop.code, int) else ""
+    else:
+        message = ""
+    err = capsys.readouterr().err + message
+    assert status not in (0, None), argv
+    assert says in err and "Traceback" not in err, err
+
+
+def test_bad_input_is_one_line_and_leaves_no_file(tmp_path, capsys):
+    genome = tmp_path / "g.json"
+    genome.write_text(json.dumps({"mode": "uniform", "trees": [["sin", "x"]]}))
+    bunny = str(SAMPLES_DIR / "bunny.json")
+    out = tmp_path / "out.stl"
+    bake = ["bake", "--perturbation", str(genome), "--model", bunny, "-o", str(out)]
+    _fails(["bake", "--perturbation", str(genome), "--model", "/dev/zero", "-o", str(out)], capsys, "is not a file")
+    _fails(bake + ["--size-mm", "nan"], capsys, "size_mm must be a number from 1 to 10000")
+    _fails(bake + ["--size-mm", "-100"], capsys, "size_mm must be a number")
+    _fails(bake + ["--t", "inf"], capsys, "t must be a number")
+    (tmp_path / "axes.json").write_text(json.dumps({"mode": "axes", "trees": [["sin", "x"]]}))
+    _fails(["bake", "--perturbation", str(tmp_path / "axes.json"), "--model", bunny, "-o", str(out)], capsys,
+           "needs 3 tree(s)")
+    (tmp_path / "not.json").write_text("{nope")
+    _fails(["bake", "--perturbation", str(tmp_path / "not.json"), "--model", bunny, "-o", str(out)], capsys, "is not JSON")
+    (tmp_path / "flat.json").write_text(json.dumps({"type": "BufferGeometry", "data": {"attributes": {"position": {
+        "itemSize": 3, "type": "Float32Array", "array": [0, 0, 0, 1, 0, 0, 2, 0, 0]}}}}))
+    _fails(["bake", "--perturbation", str(genome), "--model", str(tmp_path / "flat.json"), "-o", str(out)], capsys,
+           "area")
+    _fails(bake[:-1] + [str(tmp_path)], capsys, "is a directory")
+    _fails(bake[:-1] + [str(tmp_path / "no" / "x.stl")], capsys, "no directory")
+    missing = tmp_path / "none" / "db.sqlite3"
+    _fails(["bake", "--perturbation", "99999", "--model", bunny, "-o", str(out), "--database", f"sqlite:///{missing}"],
+           capsys, "no database at")
+    assert not missing.parent.exists(), "a lookup created a database"
+    _fails(["serve", "--workers", "0"], capsys, "must be at least 1")
+    _fails(["serve", "--port", "99999"], capsys, "1..65535")
+    assert not out.exists()
+
+
+def test_a_write_that_fails_leaves_no_cut_file(tmp_path, capsys):
+    import resource
+
+    genome = tmp_path / "g.json"
+    genome.write_text(json.dumps({"mode": "uniform", "trees": [["sin", "x"]]}))
+    out = tmp_path / "part.stl"
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (50_000, hard))  # the bunny's STL is larger
+    try:
+        status = main(["bake", "--perturbation", str(genome), "--model", str(SAMPLES_DIR / "bunny.json"), "-o", str(out)])
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    assert status == 1 and "File too large" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [genome], "no cut file, no temporary left"

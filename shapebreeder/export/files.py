@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from ..bake import bake
 from ..expr.tree import Genome
 from ..meshes import Mesh
 from . import FORMATS, FRAME_FORMATS, PRINT_FORMATS, glb_animation, print3d, static_mesh
+from .errors import InvalidExport
 
 _FRAME_WRITERS = {"glb": static_mesh.to_glb, "obj": static_mesh.to_obj, "json": static_mesh.to_three_json}
 _PRINT_WRITERS = {"stl": print3d.to_stl, "3mf": print3d.to_3mf}
@@ -21,9 +23,25 @@ class ExportFile:
     facts: dict[str, str] = field(default_factory=dict)  # e.g. folded faces, frames; sent as headers
 
 
+# The ranges the API's schemas take (api/schemas.py), for every caller: the command line
+# had passed --size-mm nan or -100 through to an STL of NaN or mirrored, inside-out faces.
+MAX_T = 1e6
+MAX_AMPLITUDE = 100.0
+MIN_SIZE_MM, MAX_SIZE_MM = 1.0, 10_000.0
+
+
+def _within(name: str, value: float, low: float, high: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+        raise InvalidExport(f"{name} must be a number from {low:g} to {high:g}, not {value!r}")
+
+
 def export_file(genome: Genome, mesh: Mesh, fmt: str, t: float = 0.0, amplitude: float = 1.0,
                 frames: int | None = None, size_mm: float = print3d.DEFAULT_SIZE_MM) -> ExportFile:
     """``mesh`` (as stored, not yet normalised) with ``genome`` in format ``fmt`` (a FORMATS key)."""
+    _within("t", t, -MAX_T, MAX_T)
+    _within("amplitude", amplitude, -MAX_AMPLITUDE, MAX_AMPLITUDE)
+    if fmt in PRINT_FORMATS:
+        _within("size_mm", size_mm, MIN_SIZE_MM, MAX_SIZE_MM)
     spec = FORMATS[fmt]
     if fmt in FRAME_FORMATS:
         return ExportFile(_FRAME_WRITERS[fmt](bake(genome, mesh, t=t, amplitude=amplitude)), spec.media_type,
