@@ -19,7 +19,8 @@ MAX_GEOMETRIES = 64
 NORMALISED_EXTENT = 10.0  # largest bounding-box extent after normalisation
 
 _FLOAT_TYPES = {"Float32Array", "Float64Array"}
-_INDEX_TYPES = {"Uint16Array", "Uint32Array", "Uint8Array"}
+_INDEX_MAXIMA = {"Uint8Array": 2**8 - 1, "Uint16Array": 2**16 - 1, "Uint32Array": 2**32 - 1}
+_INDEX_TYPES = set(_INDEX_MAXIMA)
 
 
 class InvalidModel(ValueError):
@@ -127,7 +128,7 @@ def _geometry(raw: Any, where: str, budget: int) -> tuple[np.ndarray, np.ndarray
         if not isinstance(index, dict):
             raise InvalidModel(f"{where}.index: must be an object with type and array")
         if index.get("type", "Uint32Array") not in _INDEX_TYPES:
-            raise InvalidModel(f"{where}.index: type must be Uint16Array or Uint32Array")
+            raise InvalidModel(f"{where}.index: type must be Uint8Array, Uint16Array or Uint32Array")
         array = index.get("array")
         if isinstance(array, list) and len(array) > 6 * MAX_VERTICES:
             raise InvalidModel(f"{where}.index: more than {6 * MAX_VERTICES:,} indices")
@@ -136,6 +137,12 @@ def _geometry(raw: Any, where: str, budget: int) -> tuple[np.ndarray, np.ndarray
             raise InvalidModel(f"{where}.index: length must be a multiple of 3 (triangles)")
         if flat.size and (flat.min() < 0 or flat.max() >= vertices.shape[0]):
             raise InvalidModel(f"{where}.index: indices out of range 0..{vertices.shape[0] - 1}")
+        # three.js reads them into that typed array, which wraps larger ones: the page
+        # would draw other triangles than the server breeds (found from outside).
+        most = _INDEX_MAXIMA[index.get("type", "Uint32Array")]
+        if flat.size and flat.max() > most:
+            raise InvalidModel(f"{where}.index: {index.get('type')} holds indices up to {most:,}, "
+                               f"and one is {int(flat.max()):,}: use Uint32Array")
         faces = flat.reshape(-1, 3)
     return vertices, normals, faces
 
@@ -156,12 +163,29 @@ def parse_model(raw: Any) -> Mesh:
         where = "geometry"
     else:
         raise InvalidModel("not three.js JSON: expected 'geometries' (Object format 4) or 'data' (BufferGeometry)")
-    parts = []
+    parsed = []
     budget = MAX_VERTICES
     for index, geometry in enumerate(geometries):
         part = _geometry(geometry, where.format(index), budget)
         budget -= part[0].shape[0]
-        parts.append(part)
+        parsed.append(part)
+    if "geometries" in raw and "object" in raw:
+        # The scene as three.js's ObjectLoader builds it and the page merges it: each
+        # mesh's geometry in its world transform, one geometry used by two meshes
+        # twice, one used by none not at all (found from outside: the server had
+        # merged the geometries as listed, so it bred and baked another shape).
+        uuids = {g.get("uuid"): k for k, g in enumerate(geometries) if isinstance(g, dict) and "uuid" in g}
+        parts, count = [], 0
+        for k, world in _scene_meshes(raw["object"], uuids):
+            vertices, normals, faces = parsed[k]
+            count += vertices.shape[0]
+            if count > MAX_VERTICES:
+                raise InvalidModel(f"model has more than {MAX_VERTICES:,} vertices (its meshes together)")
+            parts.append(_transformed(vertices, normals, faces, world))
+        if not parts:
+            raise InvalidModel("object: the scene has no mesh (a Mesh naming one of the geometries)")
+    else:
+        parts = parsed
     offsets = np.cumsum([0] + [p[0].shape[0] for p in parts[:-1]])
     vertices = np.concatenate([p[0] for p in parts])
     faces = np.concatenate([p[2] + offset for p, offset in zip(parts, offsets)])
@@ -169,6 +193,102 @@ def parse_model(raw: Any) -> Mesh:
     if all(p[1] is not None for p in parts):
         normals = np.concatenate([p[1] for p in parts])  # type: ignore[misc]
     return Mesh(vertices, normals, faces)
+
+
+MAX_SCENE_NODES = 10_000
+MAX_SCENE_DEPTH = 64
+_MESH_TYPES = frozenset({"Mesh", "SkinnedMesh"})
+
+
+def _scene_meshes(root: Any, uuids: dict) -> list[tuple[int, np.ndarray]]:
+    """(geometry index, world matrix) of each mesh in an Object-format scene, in the
+    order three.js's traverse visits them."""
+    out: list[tuple[int, np.ndarray]] = []
+    stack = [(root, np.eye(4), 0)]
+    seen = 0
+    while stack:
+        node, parent, depth = stack.pop()
+        seen += 1
+        if seen > MAX_SCENE_NODES or depth > MAX_SCENE_DEPTH:
+            raise InvalidModel(f"object: more than {MAX_SCENE_NODES:,} nodes or {MAX_SCENE_DEPTH} levels")
+        if not isinstance(node, dict):
+            raise InvalidModel("object: each node must be an object")
+        world = parent @ _local_matrix(node)
+        if node.get("type") in _MESH_TYPES and "geometry" in node:
+            if node["geometry"] not in uuids:
+                raise InvalidModel(f"object: a mesh names geometry {str(node['geometry'])[:40]!r}, "
+                                   "which is not in 'geometries'")
+            out.append((uuids[node["geometry"]], world))
+        children = node.get("children", [])
+        if not isinstance(children, list):
+            raise InvalidModel("object: children must be a list")
+        stack.extend((child, world, depth + 1) for child in reversed(children))
+    return out
+
+
+def _local_matrix(node: dict) -> np.ndarray:
+    """A node's matrix (16 numbers, column-major, as Object3D.toJSON writes it), or
+    its position, quaternion or rotation and scale, as ObjectLoader reads them."""
+    if "matrix" in node:
+        values = node["matrix"]
+        if not isinstance(values, list) or len(values) != 16 or not all(_finite_number(v) for v in values):
+            raise InvalidModel("object: a matrix must be 16 finite numbers")
+        matrix = np.array(values, dtype=np.float64).reshape(4, 4).T
+        if not np.allclose(matrix[3], [0, 0, 0, 1]):
+            raise InvalidModel("object: a matrix must be affine (a last row of 0, 0, 0, 1)")
+        return matrix
+    matrix = np.eye(4)
+    rotation = np.eye(3)
+    if "quaternion" in node:
+        x, y, z, w = _numbers_of(node["quaternion"], 4, "quaternion")  # as given: three.js does not normalise it
+        rotation = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    elif "rotation" in node:
+        raw = node["rotation"]
+        order = raw[3] if isinstance(raw, list) and len(raw) == 4 else "XYZ"
+        if order not in ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"):
+            raise InvalidModel("object: a rotation's order must be one of XYZ, XZY, YXZ, YZX, ZXY, ZYX")
+        angles = dict(zip("XYZ", _numbers_of(raw[:3] if isinstance(raw, list) else raw, 3, "rotation")))
+        for axis in order:  # three.js: order "XYZ" is Rx Ry Rz
+            c, s_ = np.cos(angles[axis]), np.sin(angles[axis])
+            turn = {"X": [[1, 0, 0], [0, c, -s_], [0, s_, c]], "Y": [[c, 0, s_], [0, 1, 0], [-s_, 0, c]],
+                    "Z": [[c, -s_, 0], [s_, c, 0], [0, 0, 1]]}[axis]
+            rotation = rotation @ np.array(turn)
+    scale = _numbers_of(node["scale"], 3, "scale") if "scale" in node else (1.0, 1.0, 1.0)
+    matrix[:3, :3] = rotation * np.array(scale)
+    if "position" in node:
+        matrix[:3, 3] = _numbers_of(node["position"], 3, "position")
+    return matrix
+
+
+def _finite_number(value: Any) -> bool:
+    return type(value) in (int, float) and np.isfinite(value)
+
+
+def _numbers_of(value: Any, count: int, name: str) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != count or not all(_finite_number(v) for v in value):
+        raise InvalidModel(f"object: a {name} must be {count} finite numbers")
+    return tuple(float(v) for v in value)
+
+
+def _transformed(vertices: np.ndarray, normals: np.ndarray | None, faces: np.ndarray, world: np.ndarray):
+    """A geometry in ``world`` as BufferGeometry.applyMatrix4 moves it (no change of
+    winding, as the page does), exactly itself under the identity."""
+    if np.array_equal(world, np.eye(4)):
+        return vertices, normals, faces
+    linear = world[:3, :3]
+    moved = vertices @ linear.T + world[:3, 3]
+    if not np.all(np.isfinite(moved)):
+        raise InvalidModel("object: a transform takes the model's coordinates past what a number holds")
+    if normals is not None:
+        try:
+            turned = normals @ np.linalg.inv(linear)  # the inverse transpose, applied to rows
+        except np.linalg.LinAlgError:
+            raise InvalidModel("object: a transform flattens its mesh (a scale of 0)") from None
+        length = np.linalg.norm(turned, axis=1, keepdims=True)
+        normals = np.divide(turned, length, out=np.zeros_like(turned), where=length > 0)
+    return moved, normals, faces
 
 
 # WebGL draws in float32 (24 bits): past this ratio of distance from the origin to

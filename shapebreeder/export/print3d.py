@@ -21,6 +21,7 @@ from ..bake import displacements
 from ..expr import numeric
 from ..expr.tree import Genome
 from ..meshes import NORMALISED_EXTENT, Mesh, normalise, vertex_normals
+from .errors import InvalidExport
 
 DEFAULT_SIZE_MM = 100.0  # the rest pose's largest extent on the print bed
 # glTF and the grid are Y up; printers and slicers are Z up: (x, y, z) -> (x, -z, y).
@@ -68,6 +69,10 @@ def printable(genome: Genome, mesh: Mesh, t: float = 0.0, amplitude: float = 1.0
               max_displacement: float = numeric.DEFAULT_MAX_DISPLACEMENT) -> Printable:
     """The welded, displaced frame at ``t``, scaled so the rest pose's extent is ``size_mm``."""
     rest = weld(normalise(mesh))
+    if len(rest.faces) == 0:
+        # A sliver that welding collapses: say so, not an STL of no facets with a 200.
+        raise InvalidExport("nothing is left to print: every triangle of the model collapses when its coincident "
+                            "vertices are merged (it is thinner than a printer's precision)")
     moved = rest.vertices + displacements(genome, rest, t, amplitude, max_displacement)
     folds = folded_faces(rest.vertices, moved, rest.faces)
     vertices = (moved * (size_mm / NORMALISED_EXTENT)) @ Y_UP_TO_Z_UP.T

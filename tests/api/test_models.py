@@ -121,3 +121,27 @@ def test_bad_models_are_refused_and_nothing_is_stored(client):
                       content_type="application/json")
     assert nan.status_code == 422 and "finite" in nan.get_json()["detail"]
     assert client.get("/api/models").get_json()["total"] == before
+
+
+def test_uploads_three_js_would_read_otherwise_are_refused(client):
+    # Found from outside: three.js reads a Uint16Array index into that typed array,
+    # which wraps 69,999 to 4,463 (the page drew other triangles than the server bred);
+    # and a sliver that welding collapses printed as an STL of no facets, with a 200.
+    count = 70_000
+    positions = [float(v) for k in range(count) for v in (k % 300, k // 300, (k * 7) % 5)]
+    index = [0, 1, count - 1] * 2
+    model = {"type": "BufferGeometry", "data": {"attributes": {"position": {"itemSize": 3, "type": "Float32Array",
+                                                                            "array": positions}},
+                                                 "index": {"type": "Uint16Array", "array": index}}}
+    refused = client.post("/api/models", json={"name": "wide", "model": model})
+    assert refused.status_code == 422 and "use Uint32Array" in refused.get_json()["detail"]
+
+    sliver = {"type": "BufferGeometry", "data": {"attributes": {"position": {
+        "itemSize": 3, "type": "Float32Array", "array": [0, 0, 0, 1, 0, 0, 0, 1e-12, 0]}}}}
+    made = client.post("/api/models", json={"name": "sliver", "model": sliver})
+    assert made.status_code == 201  # it has an area, and is drawn; too thin to print
+    body = {"genome": {"mode": "uniform", "trees": [["sin", "x"]]}, "model": made.get_json()["id"]}
+    for fmt in ("stl", "3mf"):
+        printed = client.post("/api/bakes", json={**body, "format": fmt})
+        assert printed.status_code == 422 and "nothing is left to print" in printed.get_json()["detail"], fmt
+    assert client.post("/api/bakes", json={**body, "format": "glb"}).status_code == 200
