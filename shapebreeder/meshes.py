@@ -298,6 +298,8 @@ MAX_OFFSET_TO_EXTENT = 1e4
 # The browser computes normals from products of coordinates into float32 arrays: past
 # about 1.8e19 those overflow to infinity and the model's box turns NaN.
 MAX_COORDINATE = 1e18
+# ...and below about 1e-38 float32 holds no normal number: a model that small is one point there.
+MIN_EXTENT = 1e-30
 
 
 def require_surface(mesh: Mesh) -> None:
@@ -318,6 +320,9 @@ def require_surface(mesh: Mesh) -> None:
         raise InvalidModel(f"a coordinate is {far:.3g}, beyond ±{MAX_COORDINATE:.0e}: the browser's float32 "
                            "arithmetic on it overflows; scale the model down first")
     extent = float(np.ptp(mesh.vertices, axis=0).max()) if mesh.vertex_count else 0.0
+    if 0 < extent < MIN_EXTENT:
+        raise InvalidModel(f"the model is {extent:.3g} across: in float32, what the browser reads it in, that is "
+                           "one point; scale it up first")
     if extent > 0 and far / extent > MAX_OFFSET_TO_EXTENT:
         raise InvalidModel(f"the model is {far:.3g} units from the origin but only {extent:.3g} across: in float32, "
                            "what WebGL draws with, its detail would be lost; centre it at the origin first")

@@ -145,3 +145,8 @@ def test_uploads_three_js_would_read_otherwise_are_refused(client):
         printed = client.post("/api/bakes", json={**body, "format": fmt})
         assert printed.status_code == 422 and "nothing is left to print" in printed.get_json()["detail"], fmt
     assert client.post("/api/bakes", json={**body, "format": "glb"}).status_code == 200
+
+    tiny = {"type": "BufferGeometry", "data": {"attributes": {"position": {
+        "itemSize": 3, "type": "Float32Array", "array": [0, 0, 0, 1e-300, 0, 0, 0, 1e-300, 0]}}}}
+    refused = client.post("/api/models", json={"name": "tiny", "model": tiny})
+    assert refused.status_code == 422 and "scale it up" in refused.get_json()["detail"]
