@@ -14,21 +14,11 @@ import pytest
 
 from shapebreeder.storage import evolutions as store
 from shapebreeder.storage import models
-from shapebreeder.storage.db import Database
 from shapebreeder.storage.errors import Conflict, NotFound
-from shapebreeder.storage.migrate import upgrade
 from shapebreeder.storage.tables import Evolution, utcnow
 from shapebreeder.storage.tokens import new_id
 
 GEOMETRY = '{"type": "BufferGeometry"}'
-
-
-@pytest.fixture
-def database(database_url):
-    database = Database(database_url)
-    upgrade(database)
-    yield database
-    database.dispose()
 
 
 def _evolution(model_id: str) -> Evolution:

@@ -12,22 +12,12 @@ import sqlite3
 import threading
 import time
 
-import pytest
 from sqlalchemy import func, select
 
 from shapebreeder.api import create_app
 from shapebreeder.storage import rate_limits
 from shapebreeder.storage.db import Database
-from shapebreeder.storage.migrate import upgrade
 from shapebreeder.storage.tables import RateLimitCount
-
-
-@pytest.fixture
-def database(database_url):
-    database = Database(database_url)
-    upgrade(database)
-    yield database
-    database.dispose()
 
 
 def _counted(database: Database) -> int:
