@@ -26,17 +26,15 @@ def displacements(genome: Genome, mesh: Mesh, times: np.ndarray | float, amplitu
     # subtree, so a 500-node genome over a 490,000-vertex model at ten times held
     # gigabytes at once (found from outside: 4.7 GB in one worker).
     step = max(1, CHUNK_VALUES // max(times.size, 1))
+    # K times along a leading axis: the evaluator broadcasts (K, 1) against (1, V).
+    lead = () if times.ndim == 0 else (None,)  # an index adding that axis, or nothing
+    t = float(times) if times.ndim == 0 else times[:, None]
     parts = []
     for start in range(0, max(count, 1), step):
         part = slice(start, start + step)
-        normals = None if mesh.normals is None else mesh.normals[part]
-        if times.ndim == 0:
-            parts.append(numeric.displacement(genome, mesh.vertices[part], t=float(times), normals=normals,
-                                              amplitude=amplitude, max_displacement=max_displacement))
-        else:  # times along a leading axis; the evaluator broadcasts (K, 1) against (1, V)
-            parts.append(numeric.displacement(genome, mesh.vertices[part][None], t=times[:, None],
-                                              normals=None if normals is None else normals[None],
-                                              amplitude=amplitude, max_displacement=max_displacement))
+        normals = None if mesh.normals is None else mesh.normals[part][lead]
+        parts.append(numeric.displacement(genome, mesh.vertices[part][lead], t=t, normals=normals,
+                                          amplitude=amplitude, max_displacement=max_displacement))
     return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=-2)
 
 

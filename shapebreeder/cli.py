@@ -302,14 +302,15 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from sqlalchemy.exc import SQLAlchemyError
 
+    from .api.problems import first_line
+
     try:
         return args.run(args)
     except (ValueError, OSError, RecursionError, SQLAlchemyError) as error:
         # Bad input (a model, a genome, a value; InvalidModel and the expression and
         # export errors are ValueErrors), a file or a database that fails: one line,
         # not a traceback (found from outside).
-        message = (str(error).splitlines() or [type(error).__name__])[0][:300]
-        print(f"shapebreeder: error: {message}", file=sys.stderr)
+        print(f"shapebreeder: error: {first_line(error, 300)}", file=sys.stderr)
         return 1
 
 

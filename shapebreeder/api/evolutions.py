@@ -14,7 +14,6 @@ from ..expr.simplify import simplify_genome
 from ..expr.tree import MODES, Genome, genome_text, validate_genome
 from ..meshes import NORMALISED_EXTENT
 from ..storage import evolutions as store
-from ..storage import models as model_store
 from ..storage import perturbations as gallery
 from ..storage.samples import DEFAULT_MODEL_ID
 from ..storage.tokens import new_id
@@ -134,20 +133,20 @@ def _seed_genome(perturbation_id: int | None, genome_in) -> Genome | None:
 def create(body: CreateEvolutionIn):
     model_id = body.params.model_id or DEFAULT_MODEL_ID
     params = engine.Params.from_json(body.params.engine_json())
-    cost = work_per_individual(params.to_json())
+    params_json = params.to_json()
+    cost = work_per_individual(params_json)
     if params.population * cost > MAX_WORK_PER_REQUEST:
         # Even one generation would hold a worker for minutes.
         raise Problem(422, "Too much work for one request",
                       f"fitness {params.fitness} in mode {params.mode} takes a population of at most "
                       f"{int(MAX_WORK_PER_REQUEST // cost)}, not {params.population}")
-    model_store.get(database(), model_id)  # 404 for an unknown model, before any work
+    mesh = _mesh_for(model_id)  # 404 for an unknown model, before any work
     seed = _seed_genome(body.seed_perturbation_id, body.seed_genome)
-    mesh = _mesh_for(model_id)
     with limited_work():
         state = engine.start(params, model=mesh)
         if seed is not None:
             state = engine.seed(state, seed)
-    stored_params = {**params.to_json(), "model_id": model_id}
+    stored_params = {**params_json, "model_id": model_id}
     record = store.create(database(), new_id(), stored_params, model_id, state.generation,
                           [individual_json(i) for i in state.shown], state.to_json())
     return evolution_out(record)

@@ -20,8 +20,7 @@ bp = Blueprint("meta", __name__)
 def health():
     # One trivial query: a load balancer should take a host whose database is gone
     # out of rotation (found from outside: "ok" throughout an outage).
-    with database().engine.connect() as connection:
-        connection.exec_driver_sql("SELECT 1")
+    database().ping()
     return Health(status="ok")
 
 

@@ -47,6 +47,12 @@ def _field_errors(error: ValidationError) -> list[dict]:
     ]
 
 
+def first_line(error: BaseException, limit: int = 200) -> str:
+    """An error's message for one log or terminal line: SQLAlchemy's goes on with the
+    SQL and a link on lines of their own."""
+    return (str(error).splitlines() or [type(error).__name__])[0][:limit]
+
+
 def register_error_handlers(app: Flask) -> None:
     @app.errorhandler(Problem)
     def _problem(error: Problem):
@@ -119,7 +125,7 @@ def register_error_handlers(app: Flask) -> None:
     @app.errorhandler(InterfaceError)
     def _database_away(error: Exception):
         # Not a bug: the database is down, unreachable or held past its lock timeout.
-        app.logger.warning("database unavailable: %s", (str(error).splitlines() or [""])[0][:200])
+        app.logger.warning("database unavailable: %s", first_line(error))
         response = problem_response(503, "Service Unavailable", "the database is not answering; try again shortly")
         response.headers["Retry-After"] = "5"
         return response

@@ -27,6 +27,7 @@ from flask_limiter.util import get_remote_address
 from werkzeug.middleware.proxy_fix import ProxyFix
 
 from ..storage import rate_limits  # noqa: F401  (registers the database:// store with limits)
+from .problems import first_line
 
 DEFAULT_RATE_LIMIT = "120/minute"
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
@@ -106,8 +107,7 @@ class _StoreDown(logging.Filter):
         if record.exc_info and record.exc_info[1] is not None:
             error = record.exc_info[1]
             record.msg = "rate limit store unreachable, request let through uncounted: %s: %s"
-            # One line: SQLAlchemy's message goes on with the SQL and a link on lines of their own.
-            record.args = (type(error).__name__, (str(error).splitlines() or [""])[0][:200])
+            record.args = (type(error).__name__, first_line(error))
             record.exc_info, record.exc_text = None, None
             record.levelno, record.levelname = logging.WARNING, "WARNING"
         return True

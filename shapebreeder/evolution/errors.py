@@ -31,7 +31,7 @@ class InvalidModel(EvolutionError):
 
 
 class TooMuchWork(EvolutionError):
-    """Breeding that ran past the CPU time one request may take (work.py)."""
+    """Breeding that ran past the CPU or wall time one request may take (work.py)."""
 
     def __init__(self, seconds: float):
         self.seconds = seconds

@@ -48,11 +48,8 @@ def displaced_boxes(genomes: Sequence[Genome], mesh: Any, max_displacement: floa
     # is 500 values, not 4,000, and the nine share one evaluator (and so their
     # common subtrees); it broadcasts each tree's values to the points, so the
     # displacements are the same, value for value.
-    evaluator = Evaluator({name: samples.variables[name] for name in ("x", "y", "z", "t")}, DTYPE)
-    try:
+    with Evaluator({name: samples.variables[name] for name in ("x", "y", "z", "t")}, DTYPE) as evaluator:
         return [_box(genome, points, t, normals, max_displacement, evaluator) for genome in genomes]
-    finally:
-        evaluator.release()
 
 
 def _box(genome: Genome, points, t, normals, max_displacement: float, evaluator) -> tuple[list[float], list[float]]:

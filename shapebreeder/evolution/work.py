@@ -1,4 +1,4 @@
-"""A bound on the CPU time one request's breeding may take.
+"""A bound on the CPU and wall time one request's breeding may take.
 
 The API's caps estimate a step's cost from the population and the generations
 asked for, but what a generation costs also grows with the trees (three in mode

@@ -385,9 +385,15 @@ class Evaluator:
         """Drop the cache now.  The walk closes over the evaluator (a reference
         cycle), so without this a finished evaluator's arrays wait for the cyclic
         garbage collector: found from outside, an export over a large model held
-        hundreds of megabytes past its end."""
+        hundreds of megabytes past its end.  ``with Evaluator(...) as e:`` calls it."""
         self._cache.clear()
         self._cached_bytes = 0
+
+    def __enter__(self) -> "Evaluator":
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.release()
 
     def _store(self, key, value) -> tuple[int, np.ndarray]:
         if value.dtype is not self.dtype:
@@ -499,11 +505,8 @@ class _Distances:
 
 def evaluate(tree: Tree, variables: Mapping[str, np.ndarray], dtype=np.float64) -> np.ndarray:
     """Evaluate one tree over ``variables`` (x, y, z, t arrays that broadcast together)."""
-    evaluator = Evaluator(variables, dtype)
-    try:
+    with Evaluator(variables, dtype) as evaluator:
         return evaluator.evaluate(tree)
-    finally:
-        evaluator.release()
 
 
 def clamp_displacement(raw: np.ndarray, amplitude: float, max_displacement: float) -> np.ndarray:
@@ -541,14 +544,11 @@ def displacement(
     """
     points = np.asarray(points, dtype=dtype)
     if evaluator is None:
-        own = Evaluator(
+        with Evaluator(
             {"x": points[..., 0], "y": points[..., 1], "z": points[..., 2], "t": np.asarray(t, dtype=dtype)},
             dtype,
-        )
-        try:
+        ) as own:
             return displacement(genome, points, t, normals, amplitude, max_displacement, dtype, own)
-        finally:
-            own.release()
     values = [evaluator.evaluate(tree) for tree in genome.trees]
     if genome.mode == "axes":
         raw = np.stack(values, axis=-1)

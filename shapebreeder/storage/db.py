@@ -89,5 +89,10 @@ class Database:
             with session.begin():
                 yield session
 
+    def ping(self) -> None:
+        """One trivial query; raises the driver's error when the database does not answer."""
+        with self.engine.connect() as connection:
+            connection.exec_driver_sql("SELECT 1")
+
     def dispose(self) -> None:
         self.engine.dispose()

@@ -117,8 +117,7 @@ class DatabaseStorage(Storage):
 
     def check(self) -> bool:
         try:
-            with self.database.session() as session:
-                session.execute(text("SELECT 1"))
+            self.database.ping()
             return True
         except SQLAlchemyError:
             return False

@@ -225,7 +225,7 @@ function onBreedingChange(state: BreedingState, previous: BreedingState): void {
   hooks.evolutionId = state.evolution?.id ?? null;
   if (state.evolution !== null && state.evolution !== previous.evolution) {
     rememberRun({ id: state.evolution.id, generation: state.evolution.generation });
-    startDialog.offerResume(null, () => undefined); // this run is on show now
+    startDialog.offerResume(null); // this run is on show now
   }
   updateHash(state, previous);
   if (state.notice !== previous.notice || state.busy !== previous.busy) showNotice(state);

@@ -332,11 +332,6 @@ function requireDrawable(geometry: BufferGeometry): void {
 }
 
 /**
- * A binary STL whose header counts more triangles than the file holds is cut short
- * (or not an STL): said so, before STLLoader sizes its arrays by that count (a
- * header saying a billion gave "Invalid typed array length"). ASCII STL passes.
- */
-/**
  * A text format's file that is not text (a picture renamed .obj): said so, not "no
  * mesh with triangles" (found from outside).  NUL bytes never occur in OBJ text.
  */
@@ -345,6 +340,11 @@ function requireText(data: ArrayBuffer, format: string): void {
   if (head.includes(0)) throw new ModelFileError(`this is not a text file, so not an ${format} file.`);
 }
 
+/**
+ * A binary STL whose header counts more triangles than the file holds is cut short
+ * (or not an STL): said so, before STLLoader sizes its arrays by that count (a
+ * header saying a billion gave "Invalid typed array length"). ASCII STL passes.
+ */
 function requireWholeBinaryStl(data: ArrayBuffer): void {
   if (data.byteLength < 84) return; // STLLoader reads it as ASCII or finds nothing
   const start = new TextDecoder().decode(new Uint8Array(data, 0, Math.min(data.byteLength, 256)));

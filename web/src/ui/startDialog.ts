@@ -38,7 +38,7 @@ export class StartDialog {
    * Offer to go on with the run this browser last had on show (`about` says which),
    * or stop offering (null). Choosing it closes the dialog, cancellable or not.
    */
-  offerResume(about: string | null, resume: () => void): void {
+  offerResume(about: string | null, resume: () => void = () => undefined): void {
     const line = byId('start-resume');
     line.hidden = about === null;
     byId('start-resume-about').textContent = about ?? '';
