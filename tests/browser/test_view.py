@@ -146,6 +146,8 @@ def test_the_history_strip_shows_each_generations_picks_and_a_branch_as_a_fork(w
     strip = tiles(page)
     assert [t["generation"] for t in strip] == [0, 1, 2, 3], "the parent's own line, no fork"
     assert strip[0]["current"]
+    # Drawn again, a tile keeps its "+1" (it had been on the newest-drawn tile only: found from outside).
+    assert page.locator(f"#history button[data-evolution='{root['id']}'][data-generation='1'] .history-more").all_text_contents() == ["+1"]
     page.locator("#history button[data-generation='2']").click()
     wait_idle(page)
     assert state(page)["generation"] == 2 and frames == 3

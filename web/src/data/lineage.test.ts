@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { ApiError } from './api';
 import type { Evolution, Generation } from './api';
-import { Lineage } from './lineage';
+import { KEPT_GENERATIONS, Lineage } from './lineage';
 
 /** Evolutions by id: their parent and the generation numbers they hold. */
 function fakeApi(table: Record<string, { parent: string | null; numbers: number[] }>) {
@@ -57,5 +57,15 @@ describe('Lineage', () => {
     await lineage.generation('b', 2);
     await lineage.generation('b', 2);
     expect(calls.filter((c) => c === 'generation b:2')).toHaveLength(1);
+  });
+
+  it('keeps at most KEPT_GENERATIONS, dropping the oldest asked', async () => {
+    const { api, calls } = fakeApi({ a: { parent: null, numbers: [] } });
+    const lineage = new Lineage(api);
+    for (let n = 0; n <= KEPT_GENERATIONS; n++) await lineage.generation('a', n);
+    await lineage.generation('a', KEPT_GENERATIONS); // the newest: still kept
+    await lineage.generation('a', 0); // the oldest: fetched again
+    expect(calls.filter((c) => c === `generation a:${KEPT_GENERATIONS}`)).toHaveLength(1);
+    expect(calls.filter((c) => c === 'generation a:0')).toHaveLength(2);
   });
 });

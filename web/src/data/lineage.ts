@@ -21,6 +21,8 @@ export interface LineageApi {
 
 /** How many branches up the strip follows. */
 export const MAX_FORKS = 4;
+/** Generations kept once fetched (about 30 kB each): a long session asks for many more. */
+export const KEPT_GENERATIONS = 200;
 
 export class Lineage {
   private readonly generations = new Map<string, Promise<Generation>>();
@@ -58,6 +60,8 @@ export class Lineage {
       found = this.api.getGeneration(id, number);
       found.catch(() => this.generations.delete(key));
       this.generations.set(key, found);
+      // The oldest asked goes first past the limit (fetched again if it is asked again).
+      if (this.generations.size > KEPT_GENERATIONS) this.generations.delete(this.generations.keys().next().value as string);
     }
     return found;
   }

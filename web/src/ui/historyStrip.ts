@@ -9,6 +9,8 @@ import type { Lineage, Segment } from '../data/lineage';
 import { el } from './dom';
 
 export const THUMB_SIZE = 56;
+/** Tiles whose picture (and what it says) is kept: a long session's strip holds many more than a screen. */
+export const KEPT_PICTURES = 300;
 
 export interface HistoryActions {
   lineage: Lineage;
@@ -27,9 +29,8 @@ interface Tile {
 
 export class HistoryStrip {
   private readonly list: HTMLOListElement;
-  private readonly pictures = new Map<string, HTMLCanvasElement>();
-  /** What each drawn tile says to a screen reader: the picks' equations. */
-  private readonly about = new Map<string, string>();
+  /** Each drawn tile's picture, what it says to a screen reader (the picks' equations), and how many more picks it had. */
+  private readonly pictures = new Map<string, { canvas: HTMLCanvasElement; about: string; more: number }>();
   private readonly observer: IntersectionObserver;
   private readonly queue: Tile[] = [];
   private readonly tiles = new Map<Element, Tile>();
@@ -127,9 +128,10 @@ export class HistoryStrip {
     });
     const tile: Tile = { id, number, latest, button };
     const picture = this.pictures.get(keyOf(tile));
-    button.append(picture ?? el('span', { className: 'history-blank' }, latest ? 'now' : ''));
+    button.append(picture?.canvas ?? el('span', { className: 'history-blank' }, latest ? 'now' : ''));
     button.append(el('span', { className: 'visually-hidden' }, ' Generation '), el('span', { className: 'history-number' }, String(number)));
-    button.append(el('span', { className: 'history-about visually-hidden' }, latest ? ', the latest' : this.about.get(keyOf(tile)) ?? ''));
+    button.append(el('span', { className: 'history-about visually-hidden' }, latest ? ', the latest' : picture?.about ?? ''));
+    if (picture !== undefined && picture.more > 0) button.append(moreBadge(picture.more));
     button.title = latest ? `Generation ${number}: the latest` : `Generation ${number}: go back here`;
     button.addEventListener('click', () => {
       this.keyed = true;
@@ -173,11 +175,13 @@ export class HistoryStrip {
         if (first === undefined) continue;
         const canvas = el('canvas', { className: 'history-picture', attrs: { width: THUMB_SIZE, height: THUMB_SIZE, 'aria-hidden': 'true' } });
         this.actions.draw(canvas, first);
-        this.pictures.set(keyOf(tile), canvas);
-        tile.button.querySelector('.history-blank')?.replaceWith(canvas);
-        if (picks.length > 1) tile.button.append(el('span', { className: 'history-more', attrs: { 'aria-hidden': 'true' } }, `+${picks.length - 1}`));
         const about = `: picked ${picks.map((p) => p.text).join('; ')}`;
-        this.about.set(keyOf(tile), about);
+        const more = picks.length - 1;
+        this.pictures.set(keyOf(tile), { canvas, about, more });
+        // The oldest drawn goes first past the limit (drawn again if its tile comes back into view).
+        if (this.pictures.size > KEPT_PICTURES) this.pictures.delete(this.pictures.keys().next().value as string);
+        tile.button.querySelector('.history-blank')?.replaceWith(canvas);
+        if (more > 0) tile.button.append(moreBadge(more));
         const aboutNode = tile.button.querySelector('.history-about');
         if (aboutNode !== null) aboutNode.textContent = about;
         await new Promise((resolve) => setTimeout(resolve, 0));
@@ -222,4 +226,9 @@ function forkIcon(): SVGSVGElement {
 
 function keyOf(tile: { id: string; number: number }): string {
   return `${tile.id}:${tile.number}`;
+}
+
+/** "+2": the picks past the one pictured (the equations are in the tile's name). */
+function moreBadge(more: number): HTMLElement {
+  return el('span', { className: 'history-more', attrs: { 'aria-hidden': 'true' } }, `+${more}`);
 }
