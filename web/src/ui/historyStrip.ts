@@ -11,6 +11,8 @@ import { el } from './dom';
 export const THUMB_SIZE = 56;
 /** Tiles whose picture (and what it says) is kept: a long session's strip holds many more than a screen. */
 export const KEPT_PICTURES = 300;
+/** Generations asked for ahead of the one being drawn. */
+const LOOKAHEAD = 4;
 
 export interface HistoryActions {
   lineage: Lineage;
@@ -164,6 +166,9 @@ export class HistoryStrip {
       while (this.queue.length > 0) {
         const tile = this.queue.pop() as Tile;
         if (this.pictures.has(keyOf(tile))) continue;
+        // The next few are asked for now, so that their answers arrive while this one is drawn
+        // (one after another, each waited for behind the grid's frames, they took seconds).
+        for (const next of this.queue.slice(-LOOKAHEAD)) void this.actions.lineage.generation(next.id, next.number).catch(() => undefined);
         let generation: Generation;
         try {
           generation = await this.actions.lineage.generation(tile.id, tile.number);
