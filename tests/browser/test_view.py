@@ -140,8 +140,22 @@ def test_the_history_strip_shows_each_generations_picks_and_a_branch_as_a_fork(w
     # Pictures are drawn once: marked ones stay as they are when the strip changes.
     page.evaluate("document.querySelectorAll('#history canvas').forEach(c => c.dataset.mark = 'kept')")
     frames = page.evaluate("window.__shapebreeder.state().generation")
+    # Until the parent's lineage answers, the branch's strip is on screen: not to be clicked (found from outside).
+    held = []
+    page.route("**/api/evolutions/*/generations", held.append)
     page.locator("#history button[data-generation='0']").click()
+    page.wait_for_function("() => document.querySelector('#history .history-list').inert")
+    for _ in range(200):  # the held request reaches its handler while the page is waited on
+        if held:
+            break
+        page.wait_for_timeout(50)
+    assert held, "the lineage was asked for"
+    assert page.locator("#history .history-list.stale").count() == 1
+    for route in held:
+        route.continue_()
+    page.unroute("**/api/evolutions/*/generations", held.append)
     wait_idle(page)
+    page.wait_for_function("() => !document.querySelector('#history .history-list').inert")
     assert state(page)["evolutionId"] == root["id"] and state(page)["generation"] == 0
     strip = tiles(page)
     assert [t["generation"] for t in strip] == [0, 1, 2, 3], "the parent's own line, no fork"

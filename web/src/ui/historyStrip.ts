@@ -40,6 +40,8 @@ export class HistoryStrip {
   private keyed = false;
   private drawing = false;
   private shownKey = '';
+  /** The evolution whose strip is on screen. */
+  private renderedId = '';
   private token = 0;
 
   constructor(
@@ -67,6 +69,9 @@ export class HistoryStrip {
     }
     const token = ++this.token;
     const fallback: Segment[] = [{ id: evolution.id, numbers: [evolution.generation] }];
+    // Another evolution's strip (after Back, Forward or a branch) stays on screen until this
+    // one's lineage answers, a second or more: not to be clicked meanwhile (found from outside).
+    if (this.renderedId !== '' && this.renderedId !== evolution.id) this.setStale(true);
     if (this.root.hidden) {
       // Shown at once, with the latest generation alone until the lineage answers:
       // the strip's height is there from the first frame, so the grid above it
@@ -84,12 +89,19 @@ export class HistoryStrip {
     if (token !== this.token) return;
     const key = JSON.stringify([segments, viewing]);
     this.root.hidden = false;
+    this.setStale(false);
     if (key === this.shownKey) return;
     this.shownKey = key;
     this.render(segments, evolution.id, viewing);
   }
 
+  private setStale(stale: boolean): void {
+    this.list.inert = stale;
+    this.list.classList.toggle('stale', stale);
+  }
+
   private render(segments: Segment[], currentId: string, viewing: number): void {
+    this.renderedId = currentId;
     this.observer.disconnect();
     this.tiles.clear();
     this.queue.length = 0;
