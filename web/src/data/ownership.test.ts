@@ -27,6 +27,29 @@ class MemoryStorage {
 const wave: Genome = { mode: 'uniform', trees: [['sin', ['mul', 'y', 't']]] };
 
 describe('Ownership', () => {
+  it('keeps what two tabs of one browser each saved (each had written back its own copy)', () => {
+    const storage = new MemoryStorage();
+    const tab1 = new Ownership(storage);
+    const tab2 = new Ownership(storage);
+    tab1.ownPerturbation(5, 'five');
+    tab2.ownPerturbation(6, 'six');
+    tab1.ownModel('m1', 'one');
+    tab2.forgetModel('m2');
+    const fresh = new Ownership(storage);
+    expect([fresh.perturbationToken(5), fresh.perturbationToken(6), fresh.modelToken('m1')]).toEqual(['five', 'six', 'one']);
+    expect(tab1.perturbationToken(6)).toBe('six');
+  });
+
+  it('keeps a token for the page when storage refuses to hold it', () => {
+    const storage = new MemoryStorage();
+    storage.setItem = () => {
+      throw new Error('QuotaExceededError');
+    };
+    const ownership = new Ownership(storage);
+    ownership.ownPerturbation(9, 'nine');
+    expect(ownership.perturbationToken(9)).toBe('nine');
+  });
+
   it('keeps owner tokens across instances (a reload) and forgets them', () => {
     const storage = new MemoryStorage();
     const first = new Ownership(storage);

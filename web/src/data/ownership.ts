@@ -22,36 +22,57 @@ export function genomeAs(genome: Genome, mode: string): Genome {
   return genome;
 }
 
-/** A string map kept as JSON under one localStorage key; storage refused means memory only. */
+/**
+ * A string map kept as JSON under one localStorage key; storage refused means memory only.
+ * Read again before every use: other tabs of this browser write the same key, and a
+ * tab that wrote back its own copy had dropped their tokens (found from outside).
+ */
 class StoredMap {
-  private readonly values: Map<string, string>;
+  private values: Map<string, string>;
+  /** A write was refused (storage full): from then on the page's own copy is the map. */
+  private memoryOnly = false;
 
   constructor(
     private readonly key: string,
     private readonly storage: Storage | null,
     private readonly limit = Infinity,
   ) {
-    this.values = new Map(Object.entries(this.read()));
+    this.values = new Map(Object.entries(this.read() ?? {}));
   }
 
   get(name: string): string | null {
-    return this.values.get(name) ?? null;
+    return this.current().get(name) ?? null;
   }
 
   set(name: string, value: string): void {
-    this.values.delete(name);
-    this.values.set(name, value);
-    while (this.values.size > this.limit) this.values.delete(this.values.keys().next().value as string);
+    const values = this.current();
+    values.delete(name);
+    values.set(name, value);
+    while (values.size > this.limit) values.delete(values.keys().next().value as string);
     this.write();
   }
 
   delete(name: string): void {
-    if (this.values.delete(name)) this.write();
+    if (this.current().delete(name)) this.write();
   }
 
-  private read(): Record<string, string> {
+  private current(): Map<string, string> {
+    const stored = this.memoryOnly ? null : this.read();
+    if (stored !== null) this.values = new Map(Object.entries(stored));
+    return this.values;
+  }
+
+  /** What storage holds (empty when nothing or not a map), or null when it cannot be read. */
+  private read(): Record<string, string> | null {
+    let text: string | null;
     try {
-      const value = JSON.parse(this.storage?.getItem(this.key) ?? '{}') as unknown;
+      text = this.storage === null ? null : this.storage.getItem(this.key);
+    } catch {
+      return null;
+    }
+    if (this.storage === null) return null;
+    try {
+      const value = JSON.parse(text ?? '{}') as unknown;
       if (typeof value !== 'object' || value === null || Array.isArray(value)) return {};
       return Object.fromEntries(Object.entries(value).filter((entry): entry is [string, string] => typeof entry[1] === 'string'));
     } catch {
@@ -64,6 +85,7 @@ class StoredMap {
       this.storage?.setItem(this.key, JSON.stringify(Object.fromEntries(this.values)));
     } catch {
       // Full or refused: the map lasts as long as the page.
+      this.memoryOnly = true;
     }
   }
 }
