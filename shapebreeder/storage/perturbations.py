@@ -18,7 +18,7 @@ from . import models
 from .db import Database
 from .errors import NotFound
 from .pages import BadCursor, decode_cursor, encode_cursor
-from .tables import Perturbation, Thumbnail, utcnow
+from .tables import IdFloor, Perturbation, Thumbnail, utcnow
 from .tokens import delete_owned, hash_token, new_token
 
 TOTAL_CAP = 1000
@@ -58,6 +58,11 @@ def add(
             models.hold(session, model_id)
         if parent_id is not None and session.get(Perturbation, parent_id) is None:
             raise NotFound("perturbation", parent_id)
+        if session.get_bind().dialect.name == "sqlite":
+            # Past every id given before, deleted ones too (migration 0006): SQLite alone
+            # would give the newest deleted entry's id again.  Writers hold the lock here.
+            floor = session.scalar(select(IdFloor.last).where(IdFloor.name == "perturbations")) or 0
+            row.id = max(floor, session.scalar(select(func.max(Perturbation.id))) or 0) + 1
         session.add(row)
         session.flush()
         if thumbnail is not None:

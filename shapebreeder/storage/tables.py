@@ -131,6 +131,16 @@ class RateLimitCount(Base):
     __table_args__ = (Index("ix_rate_limit_counts_expiry", "expires_at"),)
 
 
+class IdFloor(Base):
+    """The largest id a table has ever given, where the database itself may give one
+    again (SQLite, after the newest row is deleted; migration 0006 keeps it by a trigger)."""
+
+    __tablename__ = "id_floors"
+
+    name: Mapped[str] = mapped_column(String(64), primary_key=True)
+    last: Mapped[int] = mapped_column(Integer, nullable=False)
+
+
 # Database objects of the search index that the ORM does not describe (migration 0002).
 SEARCH_INDEX_OBJECTS = frozenset({
     "ix_perturbations_search_trgm",  # PostgreSQL
