@@ -367,6 +367,21 @@ def test_export_shader_of_an_unsaved_shape_in_every_language(watched: Watched, l
     dialog.wait_for()
     assert "exported" in dialog.locator(".export-subject").text_content() and "not saved" not in dialog.text_content()
     page.wait_for_function("() => document.querySelector('.export-code code').textContent.includes('sb_displacement')")
+
+    # Deleted from the gallery (by whoever), the shape on screen still exports, from its
+    # equation: by the gone entry's id it had been a 404 and an empty box (found from outside).
+    item_id = body_id(live_server, "exported")
+    token = page.evaluate("JSON.parse(localStorage.getItem('shapebreeder:owner-tokens:perturbations'))")[str(item_id)]
+    urllib.request.urlopen(urllib.request.Request(f"{live_server}/api/perturbations/{item_id}", method="DELETE",
+                                                  headers={"Authorization": f"Bearer {token}"})).close()
+    page.keyboard.press("Escape")
+    page.reload()
+    page.wait_for_function("() => window.__shapebreeder !== undefined")
+    wait_idle(page)
+    page.wait_for_function("() => window.__shapebreeder.state().picks.length === 1")
+    page.keyboard.press("e")
+    dialog.wait_for()
+    page.wait_for_function("() => document.querySelector('.export-code code').textContent.includes('sb_displacement')")
     no_errors(watched)
 
 

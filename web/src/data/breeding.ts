@@ -328,7 +328,7 @@ export class Breeding {
         this.store.setState({
           notice: {
             kind: 'error',
-            text: `This evolution was changed elsewhere (another tab or window?), so the step was not made. Reloaded it: now at generation ${latest.generation}.`,
+            text: `This evolution was changed elsewhere (in another tab, or by someone else with its address), so the step was not made. Reloaded it: now at generation ${latest.generation}.`,
           },
         });
         return;

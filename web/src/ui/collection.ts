@@ -537,8 +537,12 @@ function messageOf(error: unknown): string {
   return error instanceof Error ? error.message : String(error);
 }
 
+/**
+ * What the server exports: the genome on show, saved or not. By a saved entry's id it
+ * is the same genome, and a 404 once someone deleted the entry (found from outside).
+ */
 function exportSource(subject: ExportSubject): ExportSource {
-  return subject.id === null ? { genome: subject.genome } : { id: subject.id };
+  return { genome: subject.genome };
 }
 
 /** How far up a saved perturbation's parent_id chain the gallery shows. */
