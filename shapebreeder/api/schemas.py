@@ -34,8 +34,10 @@ class Strict(BaseModel):
 
 
 # Format characters that writing needs: the zero-width non-joiner and joiner (Persian,
-# Indic scripts, emoji sequences such as a family). Bidi overrides stay refused.
-JOINERS = "\u200c\u200d"
+# Indic scripts, emoji sequences such as a family), and the left-to-right, right-to-left
+# and Arabic letter marks (Hebrew and Arabic mixed with Latin or digits; they turn no run
+# of text around, found from outside). Bidi overrides, embeddings and isolates stay refused.
+JOINERS = "\u200c\u200d\u200e\u200f\u061c"
 
 
 def clean_label(value: str, field: str) -> str:

@@ -125,6 +125,10 @@ def test_names_keep_joiners_and_search_finds_either_form_of_an_accent(client):
     # "e" + U+0301 found nothing although names are stored composed (NFC).
     family = save(client, "\U0001F468\u200d\U0001F469\u200d\U0001F467 \u0645\u06cc\u200c\u062e\u0648\u0627\u0647\u0645")
     assert "\u200d" in family["name"] and "\u200c" in family["name"]
+    # A right-to-left mark after the digits of a Hebrew name (typed by Hebrew keyboards); an override is refused.
+    assert save(client, "\u05d2\u05dc 3\u200f")["name"] == "\u05d2\u05dc 3\u200f"
+    overridden = client.post("/api/perturbations", json={"name": "abc\u202e", "genome": {"mode": "uniform", "trees": ["x"]}})
+    assert overridden.status_code == 422 and "control characters" in overridden.get_json()["detail"]
     save(client, "e\u0301cole")
     for query in ("e\u0301cole", "\u00e9cole"):
         found = client.get("/api/perturbations", query_string={"q": query}).get_json()
