@@ -120,6 +120,8 @@ def test_writes_are_rate_limited_and_reads_are_not(database_url):
     assert limited.status_code == 429 and limited.mimetype == "application/problem+json"
     problem = limited.get_json()
     assert problem["status"] == 429 and "3 per 1 minute" in problem["detail"]
+    # Said so that a person behind a shared address knows why and what to do (found from outside).
+    assert "from this address" in problem["detail"] and "try again" in problem["detail"]
     assert int(limited.headers["Retry-After"]) > 0
     _assert_strict_headers(limited, "429")
     # one budget for all writes, deletes included; reads are free
