@@ -84,7 +84,8 @@ class Perturbation(Base):
     pg_trgm's GIN index on PostgreSQL, and on SQLite the FTS5 table perturbation_search
     (tokenize=trigram), kept in step by triggers.  Both are made in migration 0002 and
     are not ORM objects (see SEARCH_INDEX_OBJECTS).  A migration that recreates this
-    table on SQLite (batch mode) must make the triggers again.
+    table on SQLite (batch mode) must make the triggers again, and migration 0006's
+    perturbation_id_floor (the ids never given twice) too.
     """
 
     __tablename__ = "perturbations"

@@ -64,13 +64,13 @@ class StoredMap {
 
   /** What storage holds (empty when nothing or not a map), or null when it cannot be read. */
   private read(): Record<string, string> | null {
+    if (this.storage === null) return null;
     let text: string | null;
     try {
-      text = this.storage === null ? null : this.storage.getItem(this.key);
+      text = this.storage.getItem(this.key);
     } catch {
       return null;
     }
-    if (this.storage === null) return null;
     try {
       const value = JSON.parse(text ?? '{}') as unknown;
       if (typeof value !== 'object' || value === null || Array.isArray(value)) return {};
