@@ -58,7 +58,7 @@ def add(
             models.hold(session, model_id)
         if parent_id is not None and session.get(Perturbation, parent_id) is None:
             raise NotFound("perturbation", parent_id)
-        if session.get_bind().dialect.name == "sqlite":
+        if database.is_sqlite:
             # Past every id given before, deleted ones too (migration 0006): SQLite alone
             # would give the newest deleted entry's id again.  Writers hold the lock here.
             floor = session.scalar(select(IdFloor.last).where(IdFloor.name == "perturbations")) or 0

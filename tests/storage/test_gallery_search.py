@@ -93,12 +93,18 @@ def test_unfiltered_total_is_capped(database_url, monkeypatch):
     database.dispose()
 
 
-def test_migration_0002_carries_thumbnails_and_search_over(database_url):
+def _at_revision(database_url: str, revision: str) -> Database:
+    """A database migrated only as far as ``revision``, to store rows as its code did."""
     database = Database(database_url)
     config = alembic_config()
     with database.engine.begin() as connection:
         config.attributes["connection"] = connection
-        command.upgrade(config, "0001")
+        command.upgrade(config, revision)
+    return database
+
+
+def test_migration_0002_carries_thumbnails_and_search_over(database_url):
+    database = _at_revision(database_url, "0001")
     with database.engine.begin() as connection:
         connection.execute(text(
             "INSERT INTO perturbations (name, note, genome, text, search_text, owner_token_hash, created_at, thumbnail) "
@@ -142,11 +148,7 @@ def test_pages_cross_ties_in_created_at(database_url):
 
 def test_search_is_case_folded_and_rows_stored_lower_cased_are_folded_on_upgrade(database_url):
     # str.lower keeps "ß" and a final "ς": "strasse" did not find "Straße" (found from outside).
-    database = Database(database_url)
-    config = alembic_config()
-    with database.engine.begin() as connection:
-        config.attributes["connection"] = connection
-        command.upgrade(config, "0003")
+    database = _at_revision(database_url, "0003")
     with database.engine.begin() as connection:  # a row as 0003's code stored it
         connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
                                 "has_thumbnail, owner_token_hash, created_at) VALUES ('Große Straße', '', '{}', "

@@ -3,6 +3,7 @@
 // a reload), and which genomes came from which saved perturbation (the lineage a
 // save sends as parent_id).
 import type { Genome } from './api';
+import { safeLocalStorage } from './localStore';
 
 const PERTURBATION_TOKENS = 'shapebreeder:owner-tokens:perturbations';
 const MODEL_TOKENS = 'shapebreeder:owner-tokens:models';
@@ -156,13 +157,5 @@ export class Ownership {
   private lookUp(map: StoredMap, genome: Genome): number | null {
     const id = map.get(genomeKey(genome));
     return id === null ? null : Number(id);
-  }
-}
-
-function safeLocalStorage(): Storage | null {
-  try {
-    return window.localStorage;
-  } catch {
-    return null;
   }
 }

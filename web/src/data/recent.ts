@@ -3,6 +3,8 @@
 // they may not have kept; found from outside). In localStorage, per browser: the
 // server keeps no state for it.
 
+import { safeLocalStorage } from './localStore';
+
 const KEY = 'shapebreeder.lastEvolution';
 
 export interface RecentRun {
@@ -10,7 +12,7 @@ export interface RecentRun {
   generation: number;
 }
 
-export function lastRun(storage: Storage | null = safeStorage()): RecentRun | null {
+export function lastRun(storage: Storage | null = safeLocalStorage()): RecentRun | null {
   try {
     const value = JSON.parse(storage?.getItem(KEY) ?? 'null') as unknown;
     if (typeof value !== 'object' || value === null) return null;
@@ -23,18 +25,10 @@ export function lastRun(storage: Storage | null = safeStorage()): RecentRun | nu
   }
 }
 
-export function rememberRun(run: RecentRun, storage: Storage | null = safeStorage()): void {
+export function rememberRun(run: RecentRun, storage: Storage | null = safeLocalStorage()): void {
   try {
     storage?.setItem(KEY, JSON.stringify(run));
   } catch {
     // Storage full or refused: only the offer to resume is lost.
-  }
-}
-
-function safeStorage(): Storage | null {
-  try {
-    return window.localStorage;
-  } catch {
-    return null;
   }
 }
