@@ -16,7 +16,6 @@ from typing import Any, Callable
 
 from flask import Blueprint, Response, current_app, request
 from pydantic import BaseModel
-from werkzeug.exceptions import RequestEntityTooLarge
 from werkzeug.routing import BaseConverter, IntegerConverter
 
 from .problems import Problem
@@ -70,20 +69,30 @@ class EndpointSpec:
 REGISTRY: list[EndpointSpec] = []
 
 
-def read_json_body() -> Any:
-    """The request's JSON body, or a Problem (415 wrong type, 400 not JSON)."""
+# A body other than a model needs far less than the server's limit (a genome's
+# largest tree is a few kB, a thumbnail at most 800 kB): read past this, a request of
+# a million unknown keys cost seconds and a gigabyte to refuse (found from outside).
+SMALL_BODY_BYTES = 2 * 1024 * 1024
+
+
+def read_json_body(limit: int | None = None) -> Any:
+    """The request's JSON body, or a Problem (415 wrong type, 400 not JSON, 413
+    larger than ``limit`` bytes, by default the server's MAX_CONTENT_LENGTH)."""
     if request.mimetype != JSON_TYPE:
         raise Problem(415, "Unsupported Media Type", f"send the body as {JSON_TYPE}")
     encoding = request.headers.get("Content-Encoding", "identity").strip().lower()
     if encoding not in ("", "identity"):
         # Read as it came, a gzip body would be a confusing "not valid JSON".
         raise Problem(415, "Unsupported Media Type", f"send the body without Content-Encoding ({encoding[:40]!r})")
-    limit = current_app.config.get("MAX_CONTENT_LENGTH")
+    server_limit = current_app.config.get("MAX_CONTENT_LENGTH")
+    limit = min(limit, server_limit) if limit and server_limit else (limit or server_limit)
+    if request.content_length is not None and limit and request.content_length > limit:
+        raise _too_large(limit)
     if request.content_length is None and limit:
         # Chunked: Werkzeug stops reading at the limit and hands over the cut body.
         raw = request.input_stream.read(limit + 1)
         if len(raw) > limit:
-            raise RequestEntityTooLarge()
+            raise _too_large(limit)
     else:
         raw = request.get_data(cache=False)
     try:
@@ -92,6 +101,11 @@ def read_json_body() -> Any:
         raise Problem(400, "Bad Request", "JSON is nested too deeply") from None
     except (ValueError, UnicodeDecodeError) as error:
         raise Problem(400, "Bad Request", f"body is not valid JSON: {str(error)[:120]}") from None
+
+
+def _too_large(limit: int) -> Problem:
+    return Problem(413, "Request Entity Too Large",
+                   f"the request body is too large: this endpoint takes at most {limit / 2**20:.0f} MiB")
 
 
 def endpoint(
@@ -108,9 +122,12 @@ def endpoint(
     links: dict[str, tuple[str, dict, Any]] | None = None,
     owner_token: bool = False,
     location: str | None = None,
+    max_body: int | None = SMALL_BODY_BYTES,
 ) -> Callable:
     """``location``: for a 201, where the resource made is read, e.g.
-    ``/api/evolutions/{id}`` (filled from the response's fields), sent as Location."""
+    ``/api/evolutions/{id}`` (filled from the response's fields), sent as Location.
+    ``max_body``: the largest JSON body it reads (None: the server's MAX_CONTENT_LENGTH,
+    which caps it anyway)."""
     spec = EndpointSpec(method, rule, summary, body, query, response, status, errors, content_type,
                         links=links, owner_token=owner_token)
     REGISTRY.append(spec)
@@ -124,7 +141,7 @@ def endpoint(
                     raise Problem(404, "Not Found", f"{name} {value} is out of range, so nothing has it")
             kwargs: dict[str, Any] = dict(path)
             if body is not None:
-                kwargs["body"] = body.model_validate(read_json_body())
+                kwargs["body"] = body.model_validate(read_json_body(max_body))
             if query is not None:
                 kwargs["query"] = query.model_validate(request.args.to_dict())
             result = view(**kwargs)

@@ -6,7 +6,7 @@ from flask import Blueprint, jsonify
 
 from ..expr import glsl, parse
 from ..expr.primitives import CONSTANT_RANGE, PRIMITIVES, VARIABLES
-from ..expr.tree import MAX_DEPTH, MAX_NODES, MODES, Genome, genome_text
+from ..expr.tree import MAX_CONSTANT, MAX_DEPTH, MAX_NODES, MODES, Genome, genome_text
 from .context import database
 from .endpoints import endpoint, openapi_document
 from .problems import Problem
@@ -28,8 +28,8 @@ def health():
 def primitives():
     return PrimitivesOut(
         primitives=[PrimitiveOut(name=p.name, arity=p.arity, infix=p.infix) for p in PRIMITIVES.values()],
-        variables=list(VARIABLES), constant_range=CONSTANT_RANGE, max_depth=MAX_DEPTH, max_nodes=MAX_NODES,
-        modes=MODES,
+        variables=list(VARIABLES), constant_range=CONSTANT_RANGE, max_constant=MAX_CONSTANT, max_depth=MAX_DEPTH,
+        max_nodes=MAX_NODES, modes=MODES,
     )
 
 

@@ -50,7 +50,7 @@ def get_model(model_id: str):
 
 
 @endpoint(bp, "POST", "/models", "Share a model (three.js JSON); returns its owner token",
-          body=ModelIn, response=ModelCreated, status=201, links={
+          body=ModelIn, response=ModelCreated, status=201, max_body=None, links={
               "read": ("models_get_model", {"model_id": "$response.body#/id"}, None),
               "delete": ("models_delete_model", {"model_id": "$response.body#/id",
                                                   "header.Authorization": "Bearer {$response.body#/owner_token}"}, None),

@@ -39,11 +39,16 @@ _PLAIN_MESSAGES = {"model_type": "must be a JSON object", "dict_type": "must be 
                    "model_attributes_type": "must be a JSON object"}
 
 
+# The errors listed in a 422: every one of a million unknown keys made a 67 MB answer
+# to a 14 MB request (found from outside); `error_count` says how many there were.
+MAX_LISTED_ERRORS = 20
+
+
 def _field_errors(error: ValidationError) -> list[dict]:
     return [
         {"field": ".".join(str(part) for part in item["loc"]) or "(body)",
          "message": _PLAIN_MESSAGES.get(item["type"], item["msg"])}
-        for item in error.errors(include_url=False, include_input=False)
+        for item in error.errors(include_url=False, include_input=False)[:MAX_LISTED_ERRORS]
     ]
 
 
@@ -61,8 +66,11 @@ def register_error_handlers(app: Flask) -> None:
     @app.errorhandler(ValidationError)
     def _validation(error: ValidationError):
         errors = _field_errors(error)
+        count = error.error_count()
         detail = "; ".join(f"{e['field']}: {e['message']}" for e in errors[:5])
-        return problem_response(422, "Invalid request body", detail, errors=errors)
+        if count > 5:
+            detail += f" (and {count - 5} more)"
+        return problem_response(422, "Invalid request body", detail, errors=errors, error_count=count)
 
     @app.errorhandler(ExprError)
     def _expr(error: ExprError):

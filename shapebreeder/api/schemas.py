@@ -151,7 +151,9 @@ class PrimitiveOut(BaseModel):
 class PrimitivesOut(BaseModel):
     primitives: list[PrimitiveOut]
     variables: list[str]
-    constant_range: tuple[float, float]
+    constant_range: tuple[float, float] = Field(
+        description="where the engine draws new random constants; a tree may hold any within ±max_constant")
+    max_constant: float = Field(description="the largest |constant| a tree may hold")
     max_depth: int
     max_nodes: int
     modes: dict[str, int]

@@ -20,6 +20,8 @@ def test_primitives_lists_the_table(client):
     assert names == {"add", "sub", "mul", "div", "neg", "ceil", "floor", "sqrt", "log", "sin", "cos"}
     assert body["variables"] == ["x", "y", "z", "t"]
     assert body["max_depth"] == 17 and body["max_nodes"] == 500
+    # Found from outside: constant_range alone read as the trees' limit.
+    assert body["constant_range"] == [-1.0, 1.0] and body["max_constant"] == 1e6
 
 
 def test_parse_gives_genome_text_and_glsl(client):

@@ -252,3 +252,27 @@ def test_a_chunked_body_past_the_limit_is_413_not_a_cut_json_error(client, app):
     response = client.post("/api/models", input_stream=io.BytesIO(small), content_type="application/json",
                            headers={"Transfer-Encoding": "chunked"}, environ_overrides={"wsgi.input_terminated": True})
     assert response.status_code == 422, response.get_json()  # read whole, then judged as a model
+
+
+def test_a_body_other_than_a_model_is_capped_well_below_the_models_limit(client):
+    # Found from outside: a 14 MB body of unknown keys to /expressions/parse took 9 s
+    # and a gigabyte to refuse. Bodies other than a model's stop at 2 MiB, before parsing.
+    big = json.dumps({"text": "x", "pad": "y" * (3 * 2**20)})
+    response = client.post("/api/expressions/parse", data=big, content_type="application/json")
+    assert response.status_code == 413 and "at most 2 MiB" in response.get_json()["detail"]
+    chunked = client.post("/api/expressions/parse", input_stream=io.BytesIO(big.encode()),
+                          content_type="application/json", headers={"Transfer-Encoding": "chunked"},
+                          environ_overrides={"wsgi.input_terminated": True})
+    assert chunked.status_code == 413
+    # A model of the same size is read whole and judged as a model.
+    model = json.dumps({"name": "padded", "model": {"type": "nothing", "pad": "y" * (3 * 2**20)}})
+    assert client.post("/api/models", data=model, content_type="application/json").status_code == 422
+
+
+def test_a_422_lists_a_bounded_number_of_field_errors_and_counts_them_all(client):
+    body = {"text": "x", **{f"k{i}": 0 for i in range(5000)}}
+    response = client.post("/api/expressions/parse", json=body)
+    problem = response.get_json()
+    assert response.status_code == 422 and problem["error_count"] == 5000
+    assert len(problem["errors"]) == 20 and "(and 4995 more)" in problem["detail"]
+    assert len(response.data) < 5000
