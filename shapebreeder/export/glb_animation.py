@@ -2,15 +2,15 @@
 
 The loop is the front end's (web/src/clock.ts): t runs over [-10, 10] at speed 1x, so
 the file's clock is t + 10 seconds, 20 s per loop.  K frames are baked at evenly
-spaced t; their displacements (K x 3V) are compressed into at most 64 morph targets
-with an SVD.  Each component's weights are shifted and scaled into [0, 1] (Blender's
+spaced t; their displacements (K x 3V) are compressed into the fewest morph targets
+that keep every frame within TOLERANCE, with an SVD: at most K, so every loop fits.  Each component's weights are shifted and scaled into [0, 1] (Blender's
 importer clamps shape-key sliders to the first key's range, [0, 1]) and the shift,
 with the frames' mean, is folded into the base POSITION, so
 
     POSITION(frame k) = base + sum_j weights[k, j] * target_j    (0 <= weights <= 1)
 
 and a LINEAR sampler over the K frame times plays the loop.  Components are kept
-until every frame is within TOLERANCE of the bake (or the target limit is met).
+until every frame is within TOLERANCE of the bake.
 """
 
 from __future__ import annotations
@@ -28,10 +28,12 @@ from .glb import GlbBuilder
 from .static_mesh import unit_normals
 
 LOOP_START, LOOP_END = -10.0, 10.0  # clock.ts TIME_MIN, TIME_MAX; one second of file time per unit of t
-MAX_TARGETS = 64
 MAX_FRAMES = 241
 MAX_FRAME_VALUES = 5_000_000      # frames x vertices baked in one request (120 MB of float64 deltas)
-MAX_TARGET_VALUES = 8_000_000     # targets x vertices written (96 MB of float32 deltas)
+# K frames need at most K targets, so the frames' bound is the file's (60 MB of float32
+# deltas). A fixed 64 had made a 241-frame loop of a shape that jumps in time 1.3 units
+# off (17 on a large genome) under a 200 (found from outside).
+MAX_TARGETS = MAX_FRAMES
 DEFAULT_FRAME_VALUES = 1_200_000  # the default frames' budget: 61 frames up to ~20k vertices
 DEFAULT_MAX_FRAMES = 61           # 3 per second of the loop
 MIN_FRAMES = 2
@@ -122,8 +124,7 @@ def animate(genome: Genome, mesh: Mesh, frames: int | None = None, amplitude: fl
                             f"{count:,} vertices (got {frames})")
     times = frame_times(frames)
     deltas = displacements(genome, mesh, times, amplitude, max_displacement)
-    limit = int(min(MAX_TARGETS, max(1, MAX_TARGET_VALUES // count)))
-    offset, targets, weights, error = compact_basis(deltas, limit)
+    offset, targets, weights, error = compact_basis(deltas, frames)
     still = mesh.vertices + displacements(genome, mesh, 0.0, amplitude, max_displacement)
     return Animation(mesh.vertices + offset, unit_normals(vertex_normals(still, mesh.faces)), mesh.faces,
                      targets, weights, times, error)

@@ -77,3 +77,14 @@ def test_the_file_plays_the_bake_at_every_frame_and_between(bunny):
     still = accessor(document, binary, mesh["primitives"][0]["attributes"]["POSITION"]) + np.tensordot(
         document_weights, targets, axes=1)
     np.testing.assert_allclose(still, bake(WAVE, bunny, t=0.0).vertices, atol=2e-3)
+
+
+def test_a_loop_that_jumps_in_time_keeps_every_frame_at_the_most_frames(bunny):
+    # Found from outside: at 241 frames, 64 targets left a frame of floor(t t x y)
+    # 1.3 units from the bake, under a 200 and a Max-Error header nobody reads.
+    jumps = validate_genome({"mode": "uniform", "trees": [["floor", ["mul", ["mul", "t", "t"], ["mul", "x", "y"]]]]})
+    animation = glb_animation.animate(jumps, bunny, frames=241)
+    assert animation.max_error <= glb_animation.TOLERANCE and animation.targets.shape[0] > 64
+    for k in (3, 120, 239):
+        np.testing.assert_allclose(animation.positions(k), bake(jumps, bunny, t=float(animation.times[k])).vertices,
+                                   atol=glb_animation.TOLERANCE)
