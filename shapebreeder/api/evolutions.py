@@ -158,12 +158,16 @@ def read(evolution_id: str):
     return evolution_out(store.load(database(), evolution_id))
 
 
+def _expect(record, version: int | None) -> None:
+    if version is not None and version != record.version:
+        raise Problem(409, "Conflict", f"the evolution is at version {record.version}, not {version}")
+
+
 @endpoint(bp, "POST", "/evolutions/<token:evolution_id>/steps", "Breed the next generation(s) from the picks",
           body=StepIn, response=EvolutionOut, errors=(404, 409), links=GOING_ON)
 def step(evolution_id: str, body: StepIn):
     record = store.load(database(), evolution_id)
-    if body.expected_version is not None and body.expected_version != record.version:
-        raise Problem(409, "Conflict", f"the evolution is at version {record.version}, not {body.expected_version}")
+    _expect(record, body.expected_version)
     most = max_generations(record.params)
     if body.generations > most:
         raise Problem(422, "Too much work for one request",
@@ -186,6 +190,7 @@ def step(evolution_id: str, body: StepIn):
           location="/api/evolutions/{id}")
 def add_seed(evolution_id: str, body: SeedIn):
     record = store.load(database(), evolution_id)
+    _expect(record, body.expected_version)
     genome = _seed_genome(body.perturbation_id, body.genome)
     with limited_work():
         state = engine.seed(engine.State.from_json(record.state), genome)

@@ -8,7 +8,7 @@ from sqlalchemy.exc import InterfaceError
 from sqlalchemy.exc import OperationalError as DBAPIOperationalError
 from werkzeug.exceptions import HTTPException
 
-from ..evolution import EvolutionError, InvalidParams, InvalidPick, TooMuchWork
+from ..evolution import EvolutionError, InvalidParams, InvalidPick, StalePick, TooMuchWork
 from ..export import InvalidExport
 from ..expr import ExprError
 from ..meshes import InvalidModel
@@ -92,6 +92,11 @@ def register_error_handlers(app: Flask) -> None:
     @app.errorhandler(InvalidPick)
     def _pick(error: InvalidPick):
         return problem_response(422, "Invalid pick", str(error))
+
+    @app.errorhandler(StalePick)
+    def _stale_pick(error: StalePick):
+        # Not the client's mistake: what it read has changed; reading again mends it.
+        return problem_response(409, "Conflict", str(error))
 
     @app.errorhandler(TooMuchWork)
     def _work(error: TooMuchWork):

@@ -311,6 +311,8 @@ class StepIn(Strict):
 class SeedIn(Strict):
     perturbation_id: DbId | None = None
     genome: GenomeIn | None = None
+    expected_version: Whole | None = Field(default=None, ge=1, le=MAX_DB_ID,
+                                           description="refuse with 409 unless the evolution is at this version")
 
     @model_validator(mode="after")
     def _one_of(self):

@@ -1,7 +1,8 @@
 """The interactive GA: DEAP lives here and nowhere else.  See engine.py."""
 
 from .engine import seed, start, step
-from .errors import EvolutionError, InvalidModel, InvalidParams, InvalidPick, InvalidSeed, InvalidState, TooMuchWork
+from .errors import (EvolutionError, InvalidModel, InvalidParams, InvalidPick, InvalidSeed, InvalidState, StalePick,
+                     TooMuchWork)
 from .params import Params
 from .state import Individual, State
 
@@ -11,6 +12,7 @@ __all__ = [
     "InvalidModel",
     "InvalidParams",
     "InvalidPick",
+    "StalePick",
     "InvalidSeed",
     "InvalidState",
     "Params",

@@ -15,7 +15,7 @@ import numpy as np
 from ..expr.tree import MAX_NODES, Genome, MODES
 from .behaviour import BATCH, Behaviours, Member
 from .deap_trees import GenomeTrees, TreeConverter
-from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed
+from .errors import InvalidModel, InvalidParams, InvalidPick, InvalidSeed, StalePick
 from .fitness import nearest_pick
 from .guidance import Posterior
 from .forest import Forest
@@ -432,6 +432,11 @@ def seed(state: State, genome: Genome) -> State:
         raise InvalidSeed("too many seeds waiting to be shown; step first")
     forest = state.forest.copy()
     member = tuple(forest.add(tree) for tree in trees)
+    height = max(forest.heights[root] for root in member)
+    if height > params.height_limit:
+        # It would stay in the population past the limit the run's own trees keep.
+        raise InvalidSeed(f"the genome is {height} deep; this evolution's trees are at most "
+                          f"{params.height_limit} deep (its height_limit)")
     ident = str(state.next_id)
     pending = state.pending_seeds + [ident]
     seeds_first = pending[: params.shown]
@@ -471,6 +476,17 @@ def _state(
     )  # fmt: skip
 
 
+def _not_on_show(state: State, ident) -> InvalidPick:
+    """StalePick for an id this evolution gave out (ids count up from 0) that is no
+    longer on show, InvalidPick for one it never gave."""
+    given = (isinstance(ident, str) and 0 < len(ident) <= 20 and ident.isascii() and ident.isdigit()
+             and ident == str(int(ident)) and int(ident) < state.next_id)
+    if given:
+        return StalePick(f"{ident!r} is no longer on show: the nine changed since they were read "
+                         f"(a seed, or a step from another tab or from someone else with this run's address)")
+    return InvalidPick(f"{str(ident)[:40]!r} is not an individual on show")
+
+
 def _checked_picks(state: State, picks: Sequence[str]) -> list[str]:
     if isinstance(picks, (str, bytes)) or not isinstance(picks, Sequence):
         raise InvalidPick("picks must be a list of individual ids")
@@ -478,7 +494,7 @@ def _checked_picks(state: State, picks: Sequence[str]) -> list[str]:
     out = []
     for pick in picks:
         if not isinstance(pick, str) or pick not in pickable:
-            raise InvalidPick(f"{str(pick)[:40]!r} is not an individual on show")
+            raise _not_on_show(state, pick)
         if pick not in out:
             out.append(pick)
     if not out:
@@ -493,7 +509,7 @@ def _checked_rejects(state: State, picks: list[str], rejects: Sequence[str]) -> 
     out = []
     for reject in rejects:
         if not isinstance(reject, str) or reject not in state.shown_ids:
-            raise InvalidPick(f"{str(reject)[:40]!r} is not an individual on show")
+            raise _not_on_show(state, reject)
         if reject in picks:
             raise InvalidPick(f"{reject!r} is both picked and marked not like this")
         if reject not in out:

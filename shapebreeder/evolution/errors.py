@@ -18,6 +18,11 @@ class InvalidPick(EvolutionError):
     """A pick that names no individual on show, or an empty list of picks."""
 
 
+class StalePick(InvalidPick):
+    """A pick (or mark) of an individual this evolution made that is no longer on show:
+    the nine changed since the picker saw them (a seed, or a step from elsewhere)."""
+
+
 class InvalidSeed(EvolutionError):
     """A genome that cannot join this evolution (for instance, of another mode)."""
 

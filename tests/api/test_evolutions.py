@@ -202,6 +202,40 @@ def test_stale_version_is_409(client):
     assert stale.status_code == 409
 
 
+def test_a_pick_a_seed_took_off_show_is_409_and_a_seed_can_be_conditional(client):
+    # Found from outside: a seed took the last cell off show, and the other client's
+    # Next on it was a 422 "not an individual on show"; a seed took no expected_version.
+    body = start(client, seed=9, population=20)
+    evolution = f"/api/evolutions/{body['id']}"
+    seed = {"genome": {"mode": "uniform", "trees": [["sin", "x"]]}}
+    stale_seed = client.post(f"{evolution}/seeds", json={**seed, "expected_version": body["version"] + 1})
+    assert stale_seed.status_code == 409 and client.get(evolution).get_json() == body
+    seeded = client.post(f"{evolution}/seeds", json={**seed, "expected_version": body["version"]})
+    assert seeded.status_code == 201
+    displaced = body["shown"][-1]["id"]
+    assert displaced not in [i["id"] for i in seeded.get_json()["shown"]]
+    for field in ("picks", "rejects"):
+        extra = {"picks": [seeded.get_json()["shown"][0]["id"]]} if field == "rejects" else {}
+        response = client.post(f"{evolution}/steps", json={**extra, field: [displaced]})
+        assert response.status_code == 409, response.get_json()
+        assert "no longer on show" in response.get_json()["detail"]
+    # An id it never gave out is still the client's mistake.
+    for never in ("999999", "007", "1" * 30):
+        assert client.post(f"{evolution}/steps", json={"picks": [never]}).status_code == 422
+    assert client.get(evolution).get_json() == seeded.get_json()
+
+
+def test_a_seed_deeper_than_the_runs_height_limit_is_refused(client):
+    # Found from outside: a depth-17 seed joined a run of height_limit 2 and stayed.
+    body = start(client, seed=3, population=20, height_limit=2, init_depth=[0, 2])
+    evolution = f"/api/evolutions/{body['id']}"
+    deep = {"genome": {"mode": "uniform", "trees": [["sin", ["sin", ["sin", "x"]]]]}}
+    refused = client.post(f"{evolution}/seeds", json=deep)
+    assert refused.status_code == 422 and "at most 2 deep" in refused.get_json()["detail"]
+    assert client.get(evolution).get_json() == body
+    assert client.post(f"{evolution}/seeds", json={"genome": {"mode": "uniform", "trees": [["sin", ["sin", "x"]]]}}).status_code == 201
+
+
 def test_concurrent_steps_one_wins_one_conflicts(app):
     client = app.test_client()
     body = start(client, seed=13, population=200)
