@@ -29,7 +29,11 @@ from werkzeug.middleware.proxy_fix import ProxyFix
 from ..storage import rate_limits  # noqa: F401  (registers the database:// store with limits)
 from .problems import first_line
 
-DEFAULT_RATE_LIMIT = "120/minute"
+# Per client address, so everyone behind one (a school's, an office's NAT) shares it:
+# 600 a minute lets about 40 people there press Next every 5 s (120 had let 10 through
+# of a class of 30, found from outside), and one address at the limit takes about one
+# core (a Next is ~100 ms of CPU, docs/deploy.md).
+DEFAULT_RATE_LIMIT = "600/minute"
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
 # No inline script or style, no remote origins; blob: for models the user loads.
@@ -137,6 +141,10 @@ def _register_rate_limit(app: Flask) -> None:
         application_limits_exempt_when=lambda: request.method not in WRITE_METHODS,
         storage_uri=storage,
         storage_options=options,
+        # Weighs the last window in: a fixed window let a class use up a minute's
+        # writes in 20 s and then refused everyone for 40 (found from outside), and
+        # let twice the limit through across a window's edge.
+        strategy="sliding-window-counter",
         headers_enabled=True,
         # A store that is down must not take the writes down with it: count nothing, log.
         swallow_errors=True,

@@ -1,4 +1,5 @@
-"""The rate limit's counts in the app's own database (flask-limiter's fixed window).
+"""The rate limit's counts in the app's own database (flask-limiter's sliding window
+counter; its fixed window too).
 
 Kept in each process's memory (``memory://``), the counts made two workers each let
 a client through up to the limit, and which one answered decided (found from
@@ -7,9 +8,11 @@ is what every worker and host already shares, so it is the default store
 (``database://``); ``redis://`` stays for a deployment that would rather not write
 a row per counted request (docs/deploy.md).
 
-One statement per hit: an upsert that starts a new window when the old one has
-expired and returns the count, so two workers counting at once cannot both see
-room for one more.
+A hit of the sliding window counter is one transaction: an upsert of the current
+window's count (which holds its row until the transaction ends, so two workers
+counting at once take turns) and a read of the previous window's; when the weighted
+sum is past the limit it is rolled back.  A fixed window's hit is the upsert alone,
+which starts a new window when the old one has expired.
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ import random
 import time
 from contextlib import contextmanager
 
-from limits.storage import Storage
+from limits.storage import SlidingWindowCounterSupport, Storage
+from limits.storage.base import TimestampedSlidingWindow
 from sqlalchemy import delete, func, select, text
 from sqlalchemy.exc import SQLAlchemyError
 
@@ -44,7 +48,11 @@ TIMEOUT_MS = 1000
 MAX_KEY = 200  # longer keys (a forged X-Forwarded-For) are hashed to fit the column
 
 
-class DatabaseStorage(Storage):
+class _Refused(Exception):
+    """Rolls a sliding window's hit back: it would pass the limit."""
+
+
+class DatabaseStorage(Storage, SlidingWindowCounterSupport, TimestampedSlidingWindow):
     """limits' Storage on a shapebreeder Database (``storage_options={"database": ...}``)."""
 
     STORAGE_SCHEME = ["database"]
@@ -69,6 +77,40 @@ class DatabaseStorage(Storage):
         if random.random() < SWEEP_SHARE:
             self._sweep(now)
         return int(hits)
+
+    # --- the sliding window counter (limits' SlidingWindowCounterSupport) ----------
+
+    def acquire_sliding_window_entry(self, key: str, limit: int, expiry: int, amount: int = 1) -> bool:
+        if amount > limit:
+            return False
+        now = time.time()
+        previous_key, current_key = self.sliding_window_keys(key, expiry, now)
+        try:
+            with self._bounded(write=True) as connection:
+                # Each window's key lives two windows: its own, then as the previous one.
+                current = connection.execute(_HIT, {"key": _fit(current_key), "amount": amount,
+                                                    "expires": now + 2 * expiry, "now": now}).scalar_one()
+                previous = connection.scalar(_GET, {"key": _fit(previous_key), "now": now}) or 0
+                if int(previous * _previous_share(now, expiry) + current) > limit:
+                    raise _Refused
+        except _Refused:
+            return False
+        if random.random() < SWEEP_SHARE:
+            self._sweep(now)
+        return True
+
+    def get_sliding_window(self, key: str, expiry: int) -> tuple[int, float, int, float]:
+        now = time.time()
+        previous_key, current_key = self.sliding_window_keys(key, expiry, now)
+        with self._bounded(write=False) as connection:
+            previous = int(connection.scalar(_GET, {"key": _fit(previous_key), "now": now}) or 0)
+            current = int(connection.scalar(_GET, {"key": _fit(current_key), "now": now}) or 0)
+        previous_ttl = _previous_share(now, expiry) * expiry if previous else 0.0
+        return previous, previous_ttl, current, (1 - (now / expiry) % 1) * expiry + expiry
+
+    def clear_sliding_window(self, key: str, expiry: int) -> None:
+        for window in self.sliding_window_keys(key, expiry, time.time()):
+            self.clear(window)
 
     def _sweep(self, now: float) -> None:
         """Expired windows deleted in a transaction of their own, rows another sweep
@@ -131,6 +173,12 @@ class DatabaseStorage(Storage):
     def clear(self, key: str) -> None:
         with self.database.session(write=True) as session:
             session.execute(delete(RateLimitCount).where(RateLimitCount.key == _fit(key)))
+
+
+def _previous_share(now: float, expiry: int) -> float:
+    """How much of the previous window still counts: what is left of the current one
+    (limits' own weighting, as its memory and redis stores do)."""
+    return 1 - ((now - expiry) / expiry) % 1
 
 
 def _fit(key: str) -> str:

@@ -55,7 +55,7 @@ def live_server(tmp_path_factory):
     # A file, not a pipe: a pipe nobody reads fills up and stalls the server.
     log = open(folder / "server.log", "wb")
     # The suite is one client doing many people's clicks, faster as the grid draws
-    # faster: at the default 120 writes a minute it was refused (429) in places. The
+    # faster: at 120 writes a minute (the default then) it was refused (429) in places. The
     # limiter stays on, at a rate no test reaches (tests/system test the limit itself).
     environment = {**os.environ, "SHAPEBREEDER_RATE_LIMIT": "6000/minute"}
     process = subprocess.Popen(

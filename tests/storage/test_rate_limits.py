@@ -84,3 +84,50 @@ def test_expired_windows_are_swept_in_a_transaction_of_their_own(database, monke
     with database.session() as session:
         assert session.scalars(select(RateLimitCount.key)).all() == ["fresh"]
     assert store.get("fresh") == 1 and store.get("client-3") == 0
+
+
+class _Clock:
+    def __init__(self, now: float):
+        self.now = now
+
+    def time(self) -> float:
+        return self.now
+
+
+def test_the_sliding_window_weighs_the_last_window_in(database, monkeypatch):
+    # Found from outside: with a fixed window a class used a minute's writes up in 20 s,
+    # was refused for 40, and twice the limit could pass across a window's edge.
+    clock = _Clock(1_000_000 * 60 + 59.5)  # half a second before a minute's edge
+    monkeypatch.setattr(rate_limits, "time", clock)
+    store = rate_limits.DatabaseStorage("database://", database=database)
+    assert [store.acquire_sliding_window_entry("c", 10, 60) for _ in range(10)] == [True] * 10
+    assert not store.acquire_sliding_window_entry("c", 10, 60)
+    clock.now += 1.0  # just past the edge: the last window still counts almost whole (9.92)
+    assert [store.acquire_sliding_window_entry("c", 10, 60) for _ in range(3)] == [True, False, False]
+    clock.now += 29.5  # half way: half of it counts, so 5 in this window in all
+    assert [store.acquire_sliding_window_entry("c", 10, 60) for _ in range(6)] == [True] * 4 + [False] * 2
+    previous, previous_ttl, current, current_ttl = store.get_sliding_window("c", 60)
+    assert (previous, current) == (10, 5) and abs(previous_ttl - 30) < 1e-6 and abs(current_ttl - 90) < 1e-6
+    assert _counted(database) == 15, "refused hits are rolled back, not counted"
+    assert store.acquire_sliding_window_entry("other", 10, 60), "each client has its own windows"
+    store.clear_sliding_window("c", 60)
+    assert store.get_sliding_window("c", 60)[::2] == (0, 0)
+
+
+def test_the_sliding_window_admits_exactly_the_limit_under_concurrent_hits(database):
+    store = rate_limits.DatabaseStorage("database://", database=database)
+    admitted: list[bool] = []
+    lock = threading.Lock()
+
+    def hit():
+        for _ in range(8):
+            ok = store.acquire_sliding_window_entry("busy", 10, 86_400)
+            with lock:
+                admitted.append(ok)
+
+    threads = [threading.Thread(target=hit) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert admitted.count(True) == 10 and len(admitted) == 32
