@@ -40,11 +40,30 @@ class Strict(BaseModel):
 JOINERS = "\u200c\u200d\u200e\u200f\u061c"
 
 
+# Letters that draw nothing (Hangul fillers, the braille blank): a name of only these,
+# and spaces, is blank (found from outside: U+2800 and U+3164 made names that look empty).
+BLANK_LOOKING = frozenset("\u115f\u1160\u3164\uffa0\u2800")
+
+
+def _refused(c: str) -> bool:
+    """Control, format (but JOINERS), private-use, surrogate, line and paragraph
+    separators (U+2028, U+2029: they break a line where a name has none), and
+    noncharacters (U+FDD0-FDEF and the last two of each plane)."""
+    if c in "\n\t" or c in JOINERS:
+        return False
+    code = ord(c)
+    return (unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co", "Zl", "Zp")
+            or 0xFDD0 <= code <= 0xFDEF or code & 0xFFFE == 0xFFFE)
+
+
 def clean_label(value: str, field: str) -> str:
-    """Trim a name or note; refuse control characters (they hide text in a gallery)."""
+    """Trim a name or note; refuse control characters (they hide text in a gallery);
+    one of only blank-looking letters is blank."""
     value = unicodedata.normalize("NFC", value).strip()
-    if any(unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co") and c not in "\n\t" + JOINERS for c in value):
+    if any(_refused(c) for c in value):
         raise ValueError(f"{field} must not contain control characters")
+    if all(c.isspace() or c in BLANK_LOOKING for c in value):
+        return ""
     return value
 
 

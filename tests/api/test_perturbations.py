@@ -120,6 +120,21 @@ def test_bad_saves_change_nothing(client, body, status):
     assert client.get("/api/perturbations").get_json()["total"] == 0
 
 
+@pytest.mark.parametrize("name, says", [
+    ("\u2800", "blank"), ("\u3164 \u3164", "blank"), (" \uffa0", "blank"),
+    ("a\u2028b", "control characters"), ("a\u2029b", "control characters"),
+    ("a\ufffe", "control characters"), ("\ufdd0x", "control characters"), ("x\U0001ffff", "control characters"),
+])
+def test_names_that_look_blank_or_break_lines_are_refused(client, name, says):
+    # Found from outside: the braille blank and the Hangul filler made names that look
+    # empty, and a line separator broke a name across lines.
+    response = client.post("/api/perturbations", json={"name": name, "genome": {"mode": "uniform", "trees": ["x"]}})
+    assert response.status_code == 422 and says in response.get_json()["detail"], response.get_json()
+    assert client.get("/api/perturbations").get_json()["total"] == 0
+    # Inside a name with letters they are the person's to use (braille text is all U+28xx).
+    assert save(client, "\u2800\u2801\u2803")["name"] == "\u2800\u2801\u2803"
+
+
 def test_names_keep_joiners_and_search_finds_either_form_of_an_accent(client):
     # Found from outside: the family emoji and Persian need U+200D and U+200C, and
     # "e" + U+0301 found nothing although names are stored composed (NFC).

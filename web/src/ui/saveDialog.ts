@@ -4,8 +4,12 @@
 import type { Individual } from '../data/api';
 import { button, el, modal } from './dom';
 
-/** Control, format and private-use characters but tab, newline, the joiners and the direction marks (the server's rule, api/schemas.py). */
-const INVISIBLE = /(?![\t\n\u200c\u200d\u200e\u200f\u061c])[\p{Cc}\p{Cf}\p{Co}]/u;
+/**
+ * Control, format and private-use characters but tab, newline, the joiners and the
+ * direction marks, line and paragraph separators, and noncharacters (the server's
+ * rule, api/schemas.py).
+ */
+const INVISIBLE = /(?![\t\n\u200c\u200d\u200e\u200f\u061c])[\p{Cc}\p{Cf}\p{Co}\p{Zl}\p{Zp}\p{Noncharacter_Code_Point}]/u;
 
 export interface SaveRequest {
   individual: Individual;
