@@ -10,7 +10,7 @@ common term is found by walking the (created_at, id) index, where matches are de
 from __future__ import annotations
 
 from dataclasses import dataclass
-from datetime import datetime
+from datetime import datetime, timedelta
 
 from sqlalchemy import func, literal, select, text, tuple_
 
@@ -138,6 +138,10 @@ def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor
         except (TypeError, ValueError, IndexError, KeyError):
             raise BadCursor("cursor is not one this server gave out") from None
         if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**31:
+            raise BadCursor("cursor is not one this server gave out")
+        # The server gives out UTC (naive from SQLite); another offset was read as UTC
+        # by SQLite and converted by PostgreSQL, so the two paged it apart (found from outside).
+        if created.utcoffset() not in (None, timedelta(0)) or len(key) != 2:
             raise BadCursor("cursor is not one this server gave out")
         # A row-value comparison, which both databases answer by seeking in the
         # (created_at, id) index; the spelled-out OR form is scanned from the start.

@@ -83,6 +83,12 @@ def test_bad_cursor_and_query_are_4xx(client):
     assert client.get("/api/perturbations?cursor=garbage!!").status_code == 400
     assert client.get("/api/perturbations?limit=0").status_code == 422
     assert client.get("/api/perturbations?sort=sideways").status_code == 422
+    # Found from outside: a hand-made cursor with another offset paged apart on the two databases.
+    from shapebreeder.storage.pages import encode_cursor
+    for key in (["2026-12-22T10:00:00+05:00", 3], ["2026-12-22T10:00:00", 3, 1]):
+        assert client.get(f"/api/perturbations?cursor={encode_cursor(key)}").status_code == 400, key
+    for key in (["2026-12-22T10:00:00+00:00", 3], ["2026-12-22T10:00:00", 3]):  # as each database gives them
+        assert client.get(f"/api/perturbations?cursor={encode_cursor(key)}").status_code == 200, key
 
 
 def test_delete_only_with_owner_token(client):
