@@ -194,7 +194,9 @@ CASES = [
          json={"seed_genome": {"mode": "uniform", "trees": [["tan", "x"]]}}),
     # stepping
     Case("step: pick not in the nine", "POST", E + "/steps", 422, "pick", json={"picks": ["not-one-of-the-nine"]}),
-    Case("step: a pick from an earlier generation", "POST", E + "/steps", 422, "pick", json={"picks": ["{stale}"]}),
+    # Not the client's mistake: the nine changed since it read them (a step elsewhere, a seed).
+    Case("step: a pick from an earlier generation", "POST", E + "/steps", 409, "no longer on show",
+         json={"picks": ["{stale}"]}),
     Case("step: no picks", "POST", E + "/steps", 422, "picks", json={"picks": []}),
     Case("step: ten picks", "POST", E + "/steps", 422, "picks", json={"picks": ["{shown0}"] * 10}),
     Case("step: a pick 100 kB long", "POST", E + "/steps", 422, "picks", json={"picks": ["p" * 100_000]}),
@@ -226,7 +228,8 @@ CASES = [
     Case("seed: another mode", "POST", E + "/seeds", 422, "cannot join",
          json={"genome": {"mode": "axes", "trees": ["x", "y", "z"]}}),
     Case("seed: unknown perturbation", "POST", E + "/seeds", 404, "no perturbation", json={"perturbation_id": 999_999}),
-    Case("seed: a million nodes", "POST", E + "/seeds", 422, "deeper",
+    # Past the 2 MiB a body other than a model's may be: refused before it is parsed.
+    Case("seed: a million nodes", "POST", E + "/seeds", 413, "at most 2 mib",
          data=lambda: '{"genome": {"mode": "uniform", "trees": [' + million_node_tree_text() + "]}}"),
     Case("seed: depth 10,000", "POST", E + "/seeds", 400, "nested",
          data=lambda: '{"genome": {"mode": "uniform", "trees": [' + deep_tree_text(10_000) + "]}}"),
@@ -260,7 +263,7 @@ CASES = [
     Case("save: axes with one tree", "POST", P, 422, "takes 3", json=save(genome={"mode": "axes", "trees": ["x"]})),
     Case("save: tree too deep", "POST", P, 422, "deeper", data=lambda: json.dumps(save()).replace(
         '[["sin", ["mul", "y", "t"]]]', "[" + deep_tree_text(18) + "]")),
-    Case("save: a million nodes", "POST", P, 422, "deeper", data=lambda: json.dumps(save()).replace(
+    Case("save: a million nodes", "POST", P, 413, "at most 2 mib", data=lambda: json.dumps(save()).replace(
         '[["sin", ["mul", "y", "t"]]]', "[" + million_node_tree_text() + "]")),
     Case("save: 262,143 nodes within the depth limit", "POST", P, 422, "more than 500 nodes",
          data=lambda: json.dumps(save()).replace('[["sin", ["mul", "y", "t"]]]', "[" + balanced_tree_text(17) + "]")),
