@@ -129,8 +129,10 @@ def register_error_handlers(app: Flask) -> None:
         if error.code == 413 and limit:  # Werkzeug's own text does not say the limit
             detail = f"the request body is too large: this server takes at most {limit / 2**20:.0f} MiB"
         if error.code == 429:  # Flask-Limiter's own text is the bare limit ("6 per 1 minute")
-            detail = (f"too many writes from this address (at most {detail}; everyone behind one address, "
-                      f"a school's or an office's, shares it); wait a little and try again")
+            from .security import EXPORT_COST  # security imports this module
+            detail = (f"too many writes from this address (at most {detail}, a bake or a loop counting as "
+                      f"{EXPORT_COST}; everyone behind one address, a school's or an office's, shares it); "
+                      f"wait a little and try again")
         response = problem_response(error.code or 500, error.name, detail)
         for name, value in error.get_headers():  # Allow on a 405, Retry-After on a 429
             if name.lower() not in ("content-type", "content-length"):

@@ -6,6 +6,7 @@ Settings (app config, defaulting to environment variables):
   API from another site, e.g. ``https://a.example,https://b.example``; default none.
 - RATE_LIMIT (SHAPEBREEDER_RATE_LIMIT): writes (POST, DELETE) per client address, in
   flask-limiter's notation (``60/minute``, ``1000/hour;60/minute``); ``off`` disables it.
+  A bake or a loop (GET or POST) counts as EXPORT_COST writes.
 - RATE_LIMIT_STORAGE (SHAPEBREEDER_RATE_LIMIT_STORAGE): where the counts live; the default
   ``database://`` is the app's own database (storage/rate_limits.py), which every worker
   and host shares; ``redis://host:6379/0`` keeps them in redis instead; ``memory://`` is
@@ -35,6 +36,11 @@ from .problems import first_line
 # core (a Next is ~100 ms of CPU, docs/deploy.md).
 DEFAULT_RATE_LIMIT = "600/minute"
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+# Bakes and loops are counted whatever their method, as EXPORT_COST writes: a loop of
+# 241 frames on the human is ~0.75 s of CPU, seven Nexts, and as a GET it had been
+# counted not at all.
+EXPORT_ENDPOINTS = frozenset({"perturbations.bake", "perturbations.animation", "exports.bake"})
+EXPORT_COST = 10
 
 # No inline script or style, no remote origins; blob: for models the user loads.
 # 'wasm-unsafe-eval' lets the Draco decoder compile its WebAssembly; it permits no
@@ -138,7 +144,9 @@ def _register_rate_limit(app: Flask) -> None:
         get_remote_address,
         app=app,
         application_limits=[rate] if enabled else [],
-        application_limits_exempt_when=lambda: request.method not in WRITE_METHODS,
+        application_limits_exempt_when=lambda: request.method not in WRITE_METHODS
+        and request.endpoint not in EXPORT_ENDPOINTS,
+        application_limits_cost=lambda: EXPORT_COST if request.endpoint in EXPORT_ENDPOINTS else 1,
         storage_uri=storage,
         storage_options=options,
         # Weighs the last window in: a fixed window let a class use up a minute's

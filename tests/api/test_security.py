@@ -276,3 +276,23 @@ def test_a_422_lists_a_bounded_number_of_field_errors_and_counts_them_all(client
     assert response.status_code == 422 and problem["error_count"] == 5000
     assert len(problem["errors"]) == 20 and "(and 4995 more)" in problem["detail"]
     assert len(response.data) < 5000
+
+
+def test_bakes_and_loops_count_as_ten_writes_whatever_their_method(database_url):
+    # Found from outside: a loop of 241 frames is seven Nexts of CPU, and as a GET it
+    # was not counted at all.
+    app = create_app({"DATABASE_URL": database_url, "RATE_LIMIT": "25/minute"})
+    client = app.test_client()
+    genome = {"mode": "uniform", "trees": [["sin", ["mul", "y", "t"]]]}
+    saved = client.post("/api/perturbations", json={"name": "w", "genome": genome})
+    assert saved.status_code == 201 and saved.headers["X-RateLimit-Remaining"] == "24"
+    entry = f"/api/perturbations/{saved.get_json()['id']}"
+    for _ in range(3):  # reads and shaders are free
+        assert client.get(entry).status_code == 200 and client.get(entry + "/shader").status_code == 200
+    loop = client.get(entry + "/animation?frames=5")
+    assert loop.status_code == 200 and loop.headers["X-RateLimit-Remaining"] == "14"
+    assert client.post("/api/bakes", json={"genome": genome, "format": "obj"}).headers["X-RateLimit-Remaining"] == "4"
+    refused = client.get(entry + "/bake?format=obj")
+    assert refused.status_code == 429 and "counting as 10" in refused.get_json()["detail"]
+    assert client.post("/api/expressions/parse", json={"text": "x"}).status_code == 200, "one write still fits"
+    app.extensions["shapebreeder.database"].dispose()
