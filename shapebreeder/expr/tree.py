@@ -158,6 +158,10 @@ def validate_genome(raw: Any) -> Genome:
 # --- infix text ---------------------------------------------------------------
 
 UNARY_PRECEDENCE = 3  # unary minus binds tighter than * and /, as in C
+# Products and quotients are printed without spaces, sums with them (PEP 8's "space
+# around the operators of lowest priority", and sympy's printing): the terms of a
+# long sum stand apart, `0.36*sin(x) - 0.1*z*z + 0.7`. "x * -0.5" keeps its spaces.
+TIGHT = frozenset({"*", "/"})
 ATOM_PRECEDENCE = 4
 
 
@@ -195,6 +199,8 @@ def _text(node: Tree) -> tuple[str, int]:
         # operand needs parentheses to stay the same tree.
         if right_prec <= primitive.precedence:
             right = f"({right})"
+        if primitive.infix in TIGHT and not right.startswith("-"):
+            return f"{left}{primitive.infix}{right}", primitive.precedence
         return f"{left} {primitive.infix} {right}", primitive.precedence
     if name == "neg":
         inner, inner_prec = _text(args[0])

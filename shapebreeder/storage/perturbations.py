@@ -9,6 +9,7 @@ common term is found by walking the (created_at, id) index, where matches are de
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -37,6 +38,17 @@ def _escape_like(text_: str) -> str:
     return text_.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
 
 
+_AROUND_PRODUCTS = re.compile(r"\s*([*/])\s*")
+
+
+def search_form(text: str) -> str:
+    """What a search compares, for the stored text and the query alike: case-folded,
+    products and quotients without spaces, so "sin(y * t)" finds "sin(y*t)" as the
+    equations print now, and the other way round (migration 0007 rewrote the rows
+    saved before)."""
+    return _AROUND_PRODUCTS.sub(r"\1", text.casefold())
+
+
 def add(
     database: Database,
     name: str,
@@ -49,7 +61,7 @@ def add(
 ) -> tuple[Perturbation, str]:
     token = new_token()
     row = Perturbation(
-        name=name, note=note, genome=genome, text=text, search_text=f"{name}\n{note}\n{text}".casefold(),
+        name=name, note=note, genome=genome, text=text, search_text=search_form(f"{name}\n{note}\n{text}"),
         model_id=model_id, parent_id=parent_id, has_thumbnail=thumbnail is not None,
         owner_token_hash=hash_token(token), created_at=utcnow(),
     )
@@ -150,7 +162,7 @@ def list_page(database: Database, q: str, newest_first: bool, limit: int, cursor
         conditions.append(position < after if newest_first else position > after)
     order = ((Perturbation.created_at.desc(), Perturbation.id.desc()) if newest_first
              else (Perturbation.created_at, Perturbation.id))
-    needle = q.strip().casefold()
+    needle = search_form(q.strip())
     with database.session() as session:
         if needle:
             ids = _probe(database, session, needle)

@@ -29,7 +29,7 @@ def test_parse_gives_genome_text_and_glsl(client):
     assert response.status_code == 200
     body = response.get_json()
     assert body["genome"] == {"mode": "uniform", "trees": [["sin", ["mul", "y", "t"]]]}
-    assert body["text"] == "sin(y * t)"
+    assert body["text"] == "sin(y*t)"
     assert "sin(" in body["glsl"] and "sb_displacement" in body["glsl"]
 
 

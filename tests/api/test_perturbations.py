@@ -42,7 +42,7 @@ def test_a_thumbnail_data_url_in_any_case_and_mime_base64_lines_reads_the_same(c
 
 def test_save_read_and_thumbnail(client):
     created = save(client, note="a note", model_id="human", thumbnail=tiny_png())
-    assert created["text"] == "sin(y * t)" and created["owner_token"]
+    assert created["text"] == "sin(y*t)" and created["owner_token"]
     body = client.get(f"/api/perturbations/{created['id']}").get_json()
     assert body["name"] == "wave" and body["note"] == "a note" and "owner_token" not in body
     thumb = client.get(body["thumbnail_url"])

@@ -261,7 +261,7 @@ def test_additive_steps_add_a_term_to_the_pick(model):
         terms = re.sub(r" [-+] [0-9.e-]+$", "", pick_text)
         texts = [to_text(after.forest.tree(r)) for (r,) in after.members]
         return [t for t in texts if len(t) > len(pick_text) and (t.startswith(terms + " ") or
-                t.startswith(f"({pick_text}) * (") or t.startswith(f"{pick_text} * ("))]  # fmt: skip
+                t.startswith(f"({pick_text})*(") or t.startswith(f"{pick_text}*("))]  # fmt: skip
 
     assert len(extended_after(GUIDED)) >= 8
     assert len(extended_after(GUIDED.with_(additive=False))) <= 2
@@ -364,7 +364,7 @@ def test_dropping_a_term_offers_the_pick_without_each_of_its_terms():
     forest = Forest()
     pick = (forest.add(parse("sin(x) + 0.3 * y - z")), forest.add(parse("cos(t)")))
     texts = [tuple(to_text(forest.tree(r)) for r in member) for member in dropped_terms(forest, pick)]
-    assert texts == [("0.3 * y - z", "cos(t)"), ("sin(x) - z", "cos(t)"), ("sin(x) + 0.3 * y", "cos(t)")]
+    assert texts == [("0.3*y - z", "cos(t)"), ("sin(x) - z", "cos(t)"), ("sin(x) + 0.3*y", "cos(t)")]
 
 
 def test_parsimony_keeps_bred_members_within_the_budget(model):
@@ -377,7 +377,7 @@ def test_parsimony_keeps_bred_members_within_the_budget(model):
     assert sorted(sizes)[len(sizes) // 2] <= 20 and state.generation == 6
 
 
-@pytest.mark.parametrize("simplify, text", [(True, "2 * x"), (False, "x + x")])
+@pytest.mark.parametrize("simplify, text", [(True, "2*x"), (False, "x + x")])
 def test_the_engine_simplifies_new_members_unless_told_not_to(model, simplify, text):
     # Off only for the stepping-stone ablation (bench/simulated_user.py, 'guided unsimplified').
     from shapebreeder.evolution.engine import _Run
@@ -405,7 +405,7 @@ def test_members_are_simplified_when_first_bred_from_or_shown(model):
     pick = unused.shown_ids[0]
     after = step(unused, [pick], model=model)
     texts = [to_text(i.genome.trees[0]) for i in after.shown]
-    assert texts[0] == f"2 * x + {to_text(unused.individual(pick).genome.trees[0]).split(' + ')[-1]}"
+    assert texts[0] == f"2*x + {to_text(unused.individual(pick).genome.trees[0]).split(' + ')[-1]}"
     assert not any("x + x" in text for text in texts)
     # Shown ones are listed first in the node table; the unused ones are as they were.
     boundary = after.unsimplified_from
@@ -441,7 +441,7 @@ def test_a_blend_of_a_step_is_half_the_step_and_lies_between(model):
     before = (run.forest.add(parse("sin(x) + 0.3 * y")),)
     after = (run.forest.add(parse("sin(x) + 0.3 * y + 0.8 * z")),)
     middle = blend(run, before, after, 0.5)
-    assert to_text(run.forest.tree(middle[0])) == "sin(x) + 0.3 * y + 0.4 * z"
+    assert to_text(run.forest.tree(middle[0])) == "sin(x) + 0.3*y + 0.4*z"
     rows = run.behaviours.batch([before, middle, after])[0].astype(np.float64)
     inside = (np.abs(rows) < run.params.max_displacement).all(axis=0)  # where nothing is clamped
     assert inside.mean() > 0.5

@@ -48,7 +48,7 @@ def test_affine_fit_reduces_the_distance_to_the_pick(mode):
     fitted = fit_affine(behaviours, candidate, reference, digits=3)
     assert distance(behaviours, fitted, reference) < 0.5 * distance(behaviours, candidate, reference)
     # The same shape, a scale and an offset around it.
-    assert "sin(0.3 * x) + cos(y)" in to_text(forest.tree(fitted[0]))
+    assert "sin(0.3*x) + cos(y)" in to_text(forest.tree(fitted[0]))
 
 
 def test_affine_fit_recovers_scale_and_offset_exactly():
@@ -119,13 +119,13 @@ def test_assembly_takes_the_best_tree_for_each_component():
 @pytest.mark.parametrize(
     "text, tidied",
     [
-        ("0.5 * (0.2 * (cos(x) * y))", "0.1 * (cos(x) * y)"),
+        ("0.5 * (0.2 * (cos(x) * y))", "0.1*(cos(x)*y)"),
         ("5.0 * (0.2 * log(y) + 0.3) + 1.0", "log(y) + 2.5"),
-        ("2.0 * -(x + 0.5)", "-2 * x + -1"),
+        ("2.0 * -(x + 0.5)", "-2*x + -1"),
         ("sin(ceil(0.63)) + x * 1.0", "x + 0.841"),
         ("(x + 0.5) + 0.25", "x + 0.75"),
         ("-(-sin(t))", "sin(t)"),
-        ("x / (y - y)", "x / (y - y)"),  # nothing constant to fold: left alone
+        ("x / (y - y)", "x/(y - y)"),  # nothing constant to fold: left alone
     ],
 )
 def test_tidy_folds_and_merges_constants(text, tidied):

@@ -21,38 +21,38 @@ from strategies import trees
 @pytest.mark.parametrize(
     "text, simplified",
     [
-        ("0.48 * (x + x)", "0.96 * x"),
-        ("x + x", "2 * x"),
+        ("0.48 * (x + x)", "0.96*x"),
+        ("x + x", "2*x"),
         ("x - -0.694", "x + 0.694"),
         ("x + -0.694", "x - 0.694"),
         ("cos(-x)", "cos(x)"),
         ("sin(-x) + y", "y - sin(x)"),
         ("ceil(ceil(x))", "ceil(x)"),
         ("floor(ceil(x) + 1)", "ceil(x) + 1"),
-        ("-(-0.465 * t)", "0.465 * t"),
+        ("-(-0.465 * t)", "0.465*t"),
         ("0.74 - floor(-x)", "ceil(x) + 0.74"),
-        ("0.3 * sin(x) + 0.2 * sin(x)", "0.5 * sin(x)"),
-        ("sin(x) + 0.5 * (sin(x) * cos(z))", "sin(x) * (0.5 * cos(z) + 1)"),
-        ("sin(x) * y + sin(x) * z + t", "sin(x) * (y + z) + t"),
-        ("2 * (0.5 * x + y) - x", "2 * y"),
-        ("-0.3 * sin(x) + y", "y - 0.3 * sin(x)"),
-        ("sqrt(-x) + log(-0.5 * y)", "sqrt(x) + log(0.5 * y)"),
+        ("0.3 * sin(x) + 0.2 * sin(x)", "0.5*sin(x)"),
+        ("sin(x) + 0.5 * (sin(x) * cos(z))", "sin(x)*(0.5*cos(z) + 1)"),
+        ("sin(x) * y + sin(x) * z + t", "sin(x)*(y + z) + t"),
+        ("2 * (0.5 * x + y) - x", "2*y"),
+        ("-0.3 * sin(x) + y", "y - 0.3*sin(x)"),
+        ("sqrt(-x) + log(-0.5 * y)", "sqrt(x) + log(0.5*y)"),
         ("x / x", "1"),  # a small x gives 1 too: protected division
-        ("0.821 * x / 1", "0.821 * x"),  # seen at generation 0
+        ("0.821 * x / 1", "0.821*x"),  # seen at generation 0
         ("(z - 0.89) / -1", "0.89 - z"),
         ("ceil(y / 1)", "ceil(y)"),  # bit for bit, so under ceil too
-        ("x / 0.5", "2 * x"),
-        ("x / 3", "x / 3"),  # not 0.33333334 * x
-        ("1e6 * (x / 1e-6)", "1000000 * (x / 1e-06)"),  # not 1000000 * (1000000 * x): 1e12 is past the range
-        ("2.03 * (z / 0.985)", "2.0609136 * z"),  # the engine rounds what it makes to 3 digits
-        ("0.563 * (x / -0.777) + y", "y - 0.7245817 * x"),
-        ("0.5 * floor(x / 0.3)", "0.5 * floor(x / 0.3)"),  # under floor only bit-exact rules
-        ("2 * (x / 1e-07)", "2 * (x / 1e-07)"),  # a divisor under the protection threshold
+        ("x / 0.5", "2*x"),
+        ("x / 3", "x/3"),  # not 0.33333334 * x
+        ("1e6 * (x / 1e-6)", "1000000*(x/1e-06)"),  # not 1000000 * (1000000 * x): 1e12 is past the range
+        ("2.03 * (z / 0.985)", "2.0609136*z"),  # the engine rounds what it makes to 3 digits
+        ("0.563 * (x / -0.777) + y", "y - 0.7245817*x"),
+        ("0.5 * floor(x / 0.3)", "0.5*floor(x/0.3)"),  # under floor only bit-exact rules
+        ("2 * (x / 1e-07)", "2*(x/1e-07)"),  # a divisor under the protection threshold
         ("sin(x + 0.7481329831708443 + -(-0.001))", "sin(x + 0.7481329831708443 + 0.001)"),  # found by hypothesis
-        ("cos(-sin(x) * y)", "cos(sin(x) * y)"),  # (-u) v = -(u v), bit for bit
-        ("sin(-sin(x) * y) + z", "z - sin(sin(x) * y)"),
-        ("-(-sin(x) * y)", "sin(x) * y"),
-        ("sqrt(-x * y * z)", "sqrt(x * y * z)"),
+        ("cos(-sin(x) * y)", "cos(sin(x)*y)"),  # (-u) v = -(u v), bit for bit
+        ("sin(-sin(x) * y) + z", "z - sin(sin(x)*y)"),
+        ("-(-sin(x) * y)", "sin(x)*y"),
+        ("sqrt(-x * y * z)", "sqrt(x*y*z)"),
         ("sin(2 * 0.25)", "0.47942555"),  # folded in float32, the digits that float32 needs
     ],
 )
@@ -81,7 +81,7 @@ def test_a_rewrite_that_disagrees_on_the_points_is_rejected_and_logged(caplog):
     with caplog.at_level(logging.INFO, logger="shapebreeder.expr.simplify"):
         assert simplify(tree, points) == tree
     assert "rejected" in caplog.text
-    assert to_text(simplify(tree)) == "x * (0.5 * y + 1)"  # where the model lives it is exact
+    assert to_text(simplify(tree)) == "x*(0.5*y + 1)"  # where the model lives it is exact
 
 
 def fresh_points(count=400, seed=99) -> dict[str, np.ndarray]:
@@ -112,14 +112,14 @@ def test_random_trees_keep_their_values_and_shrink(tree):
     [
         # Shown after 20 picks (last session's screenshots): the collected sum
         # would be taller than the tree, so the sum stays, but its signs do not.
-        ("-1.29 * z + 3.86 + -16.9 * log(z)", "-1.29 * z + 3.86 - 16.9 * log(z)"),
-        ("floor(x + -0.5 * y)", "floor(x - 0.5 * y)"),  # bit for bit, so under floor too
+        ("-1.29 * z + 3.86 + -16.9 * log(z)", "-1.29*z + 3.86 - 16.9*log(z)"),
+        ("floor(x + -0.5 * y)", "floor(x - 0.5*y)"),  # bit for bit, so under floor too
         ("floor(x - -y)", "floor(x + y)"),
-        ("x + -0.0 / (y + 1)", "x + 0 / (y + 1)"),  # -0.0 is 0.0; 0 / small is 1, so it stays
-        ("sqrt((log(z) - (-0.786 - y)) * x)", "sqrt((log(z) + (y + 0.786)) * x)"),  # -c - y = -(c + y), bit for bit
+        ("x + -0.0 / (y + 1)", "x + 0/(y + 1)"),  # -0.0 is 0.0; 0 / small is 1, so it stays
+        ("sqrt((log(z) - (-0.786 - y)) * x)", "sqrt((log(z) + (y + 0.786))*x)"),  # -c - y = -(c + y), bit for bit
         ("cos(-0.5 - y)", "cos(y + 0.5)"),
-        ("floor(log(y) - -0.19 * t * z)", "floor(log(y) + 0.19 * t * z)"),  # a product chain led by c < 0
-        ("x + -0.8 / y", "x + -0.8 / y"),  # y small: -0.8 / y is 1, so no sign leaves the quotient
+        ("floor(log(y) - -0.19 * t * z)", "floor(log(y) + 0.19*t*z)"),  # a product chain led by c < 0
+        ("x + -0.8 / y", "x + -0.8/y"),  # y small: -0.8 / y is 1, so no sign leaves the quotient
     ],
 )
 def test_no_sum_adds_a_negative_term(text, simplified):

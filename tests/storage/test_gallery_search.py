@@ -19,13 +19,29 @@ QUERIES = ["sin", "SIN", "wave", "e_2", "_", "%", "100%", "\\", "brûl", "σιν
            "x", "in", "e b", "wave\n"]
 
 
+def test_either_spacing_of_a_product_finds_either_and_rows_stored_spaced_are_rewritten(database_url):
+    # Equations print `0.3*sin(x)` since 0007; entries saved before read `0.3 * sin(x)`.
+    database = _at_revision(database_url, "0006")
+    with database.engine.begin() as connection:  # a row as 0006's code stored it
+        connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
+                                "has_thumbnail, owner_token_hash, created_at) VALUES ('old', '', '{}', "
+                                "'0.3 * sin(x) / y', 'old\n\n0.3 * sin(x) / y', NULL, false, 'h', '2026-01-01')"))
+    upgrade(database)
+    new, _ = store.add(database, "new", "", GENOME, "0.3*sin(x)/z", None, None, None)
+    for q in ("0.3 * sin(x)", "0.3*sin(x)", "0.3 *sin(X)", "sin(x) /"):
+        assert sorted(r.name for r in store.list_page(database, q, True, 10, None).rows) == ["new", "old"], q
+    assert [r.name for r in store.list_page(database, "sin(x) / y", True, 10, None).rows] == ["old"]
+    assert [r.id for r in store.list_page(database, "x)/z", True, 10, None).rows] == [new.id]
+    database.dispose()
+
+
 def _fill(database: Database) -> None:
     for i, name in enumerate(NAMES * 3):
         store.add(database, f"{name} {i}", "" if i % 2 else "a note", GENOME, "x", None, None, b"\x89PNG" if i % 4 == 0 else None)
 
 
 def _plain_like(database: Database, q: str) -> list[int]:
-    needle = q.strip().casefold()
+    needle = store.search_form(q.strip())
     with database.session() as session:
         rows = session.scalars(select(Perturbation.id).where(
             Perturbation.search_text.like(f"%{store._escape_like(needle)}%", escape="\\"))

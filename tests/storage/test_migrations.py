@@ -19,7 +19,7 @@ def test_upgrade_matches_the_models_and_is_idempotent(database_url):
             "include_name": lambda name, kind, _parent: name not in SEARCH_INDEX_OBJECTS})
         diff = compare_metadata(context, Base.metadata)
         assert diff == [], diff
-        assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0006"
+        assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0007"
     with database.session() as session:
         assert session.query(Model).filter(Model.sample.is_(True)).count() == 3
     database.dispose()
@@ -50,5 +50,5 @@ def test_servers_starting_together_on_a_new_sqlite_file_all_upgrade_it(tmp_path)
             assert run.returncode == 0, err[-2000:]
         database = Database(url)
         with database.engine.connect() as connection:
-            assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0006"
+            assert connection.execute(text("SELECT version_num FROM alembic_version")).scalar() == "0007"
         database.dispose()
