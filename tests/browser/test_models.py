@@ -189,7 +189,9 @@ def test_built_in_models_keep_the_evolution_and_server_models_start_one(watched:
     page = start(watched, live_server)
     before = state(page)
     frame = read_canvas(page)
-    page.keyboard.press("m")
+    # By its button: the closed dialog gave the focus back to it, where Enter opened
+    # Models again instead of breeding (found from outside).
+    page.locator("#models").click()
     dialog = page.get_by_role("dialog", name="Models")
     dialog.wait_for()
     assert dialog.get_by_role("button", name="Human (MakeHuman, CC0)").get_attribute("aria-current") == "true"
@@ -204,6 +206,7 @@ def test_built_in_models_keep_the_evolution_and_server_models_start_one(watched:
     page.keyboard.press("1")
     page.keyboard.press("Enter")
     page.wait_for_function("() => window.__shapebreeder.state().generation === 1 && window.__shapebreeder.state().busy === null", timeout=READY_TIMEOUT_MS)
+    assert not dialog.is_visible()
     assert page.evaluate("window.__shapebreederCollection.model().name") == "Utah teapot"
 
     for name in ("Torus knot", "Sphere"):

@@ -66,6 +66,36 @@ describe('preparedGeometry', () => {
     expect(geometry.getAttribute('position').count).toBe(16);
   });
 
+  it('keeps a mirrored part (negative scale) facing out', () => {
+    // Found from outside: a node scaled (-1, 1, 1) came out inside out.
+    const signedVolume = (geometry: BufferGeometry): number => {
+      const position = geometry.getAttribute('position');
+      const index = geometry.getIndex()!;
+      const [a, b, c] = [new Vector3(), new Vector3(), new Vector3()];
+      let volume = 0;
+      for (let i = 0; i < index.count; i += 3) {
+        a.fromBufferAttribute(position, index.getX(i));
+        b.fromBufferAttribute(position, index.getX(i + 1));
+        c.fromBufferAttribute(position, index.getX(i + 2));
+        volume += a.dot(b.cross(c)) / 6;
+      }
+      return volume;
+    };
+    const one = preparedGeometry(new Mesh(new BoxGeometry(1, 1, 1)));
+    const root = new Group();
+    const left = new Mesh(new BoxGeometry(1, 1, 1));
+    left.position.x = -2;
+    const mirrored = new Mesh(new BoxGeometry(1, 1, 1));
+    mirrored.position.x = 2;
+    mirrored.scale.set(-1, 1, 1);
+    root.add(left, mirrored);
+    const both = preparedGeometry(root);
+    // Both boxes outward: the pair's volume is positive, the sum of the two (each a
+    // fifth of the width of the normalised pair, so 1/125 of a lone box's volume).
+    expect(signedVolume(one)).toBeGreaterThan(0);
+    expect(signedVolume(both)).toBeCloseTo((2 * signedVolume(one)) / 125, 3);
+  });
+
   it('takes a skinned mesh in its rest pose, whatever its bones do', () => {
     const geometry = new BoxGeometry(1, 2, 3);
     const count = geometry.getAttribute('position').count;
@@ -171,6 +201,24 @@ describe('parseModel', () => {
     await expect(parseModel(png, 'obj')).rejects.toThrow(/not a text file, so not an OBJ/);
     const obj = new TextEncoder().encode('# a cube\n' + 'v 0 0 0\nv 1 0 0\nv 0 1 0\n'.repeat(8) + 'f 1 2 3\n').buffer;
     await expect(parseModel(obj, 'stl')).rejects.toThrow(/text but not an ASCII STL/);
+  });
+
+  it('reads STL as Z up, as printers and our own STL export write it', async () => {
+    const stl = `solid t\nfacet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 2\nendloop\nendfacet\nendsolid t\n`;
+    const extent = size(preparedGeometry(await parseModel(stl, 'stl')));
+    expect(extent.y).toBeCloseTo(MODEL_EXTENT, 5); // its height, 2 along the file's z
+    expect(extent.z).toBeCloseTo(0, 5);
+  });
+
+  it('refuses a PLY of points alone, which had become made-up triangles', async () => {
+    const cloud = `ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n`;
+    await expect(parseModel(new TextEncoder().encode(cloud).buffer, 'ply')).rejects.toThrow(/no faces, only points/);
+  });
+
+  it('says a file that is not a GLB is not one, and a binary file read as OBJ text is not text', async () => {
+    const stl = new TextEncoder().encode('Exported from Blender\0\0\0' + ' '.repeat(80)).buffer;
+    await expect(parseModel(stl, 'glb')).rejects.toThrow(/not a GLB file/);
+    await expect(parseModel('glTF\u0002\u0000\u0000\u0000', 'obj')).rejects.toThrow(/not a text file, so not an OBJ/);
   });
 
   it('explains JSON that is not a three.js model', async () => {

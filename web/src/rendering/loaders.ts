@@ -69,7 +69,11 @@ export async function loadModelFile(
   }
   if (file.size === 0) throw new ModelFileError(`“${file.name}” is empty.`);
   if (file.size > MAX_FILE_BYTES) {
-    throw new ModelFileError(`“${file.name}” is ${megabytes(file.size)}; this page reads models up to ${megabytes(MAX_FILE_BYTES)}.`);
+    // In bytes where megabytes round alike (found from outside: "is 512 MB; … up to 512 MB").
+    const [size, most] = megabytes(file.size) === megabytes(MAX_FILE_BYTES)
+      ? [`${file.size.toLocaleString('en')} bytes`, `${MAX_FILE_BYTES.toLocaleString('en')} bytes (${megabytes(MAX_FILE_BYTES)})`]
+      : [megabytes(file.size), megabytes(MAX_FILE_BYTES)];
+    throw new ModelFileError(`“${file.name}” is ${size}; this page reads models up to ${most}.`);
   }
   const data = await readFile(file, format === 'obj' || format === 'json' ? 'text' : 'arraybuffer', (fraction) =>
     onProgress({ phase: 'reading', fraction }),
@@ -108,19 +112,28 @@ export async function parseModel(data: string | ArrayBuffer, format: ModelFormat
     case 'obj': {
       const { OBJLoader } = await import('three/addons/loaders/OBJLoader.js');
       if (typeof data !== 'string') requireText(data, 'OBJ');
+      // Read as text, a binary file (a GLB renamed .obj) holds NULs where OBJ never does.
+      else if (data.slice(0, 4096).includes('\u0000')) throw new ModelFileError('this is not a text file, so not an OBJ file.');
       const text = objText(typeof data === 'string' ? data : new TextDecoder().decode(data));
       return new OBJLoader().parse(text);
     }
     case 'stl': {
       const { STLLoader } = await import('three/addons/loaders/STLLoader.js');
       if (typeof data !== 'string') requireWholeBinaryStl(data);
-      return new STLLoader().parse(data);
+      // STL is Z up (printers, slicers, CAD, and our own STL export); the grid is Y up.
+      return new STLLoader().parse(data).rotateX(-Math.PI / 2);
     }
     case 'ply': {
       const { PLYLoader } = await import('three/addons/loaders/PLYLoader.js');
-      return new PLYLoader().parse(data);
+      const geometry = new PLYLoader().parse(data);
+      // PLYLoader indexes the faces it reads; without any, the file is points (a scan's
+      // cloud), which had been read as made-up triangles of consecutive points.
+      if (geometry.getIndex() === null) throw new ModelFileError('it has no faces, only points (a point cloud?): a model needs triangles.');
+      return geometry;
     }
     case 'glb':
+      if (typeof data !== 'string') requireGlb(data);
+      return parseGltf(data);
     case 'gltf':
       return parseGltf(data);
   }
@@ -216,6 +229,18 @@ function requireEmbedded(data: string | ArrayBuffer): void {
     const named = uris.slice(0, 3).map((uri) => `“${uri.slice(0, 60)}”`).join(', ');
     throw new ModelFileError(`it refers to other files (${named}); load a .glb, or a .gltf with its buffers embedded.`);
   }
+}
+
+/**
+ * A .glb begins with the bytes "glTF"; one that does not and is not glTF JSON either
+ * (an STL renamed .glb) is said so, not with JSON.parse's words (found from outside).
+ */
+function requireGlb(data: ArrayBuffer): void {
+  const head = new Uint8Array(data, 0, Math.min(data.byteLength, 4));
+  if (String.fromCharCode(...head) === 'glTF') return;
+  const start = new TextDecoder().decode(new Uint8Array(data, 0, Math.min(data.byteLength, 64))).trimStart();
+  if (start.startsWith('{')) return; // glTF JSON named .glb: GLTFLoader reads both
+  throw new ModelFileError('this is not a GLB file (a GLB begins with the bytes “glTF”).');
 }
 
 /** Whether this page may compile WebAssembly (its CSP may forbid it). */
@@ -397,6 +422,10 @@ function meshParts(root: Object3D): BufferGeometry[] {
     const part = positionsOnly(mesh.geometry);
     if (part.getAttribute('position').count === 0 || (part.index?.count ?? 0) === 0) return;
     part.applyMatrix4(mesh.matrixWorld);
+    // A mirroring transform (negative scale) turns the winding around: three draws such
+    // a mesh with its faces flipped back, so the merged copy must flip them itself, or
+    // the part is inside out (found from outside: shown, shared and printed so).
+    if (mesh.matrixWorld.determinant() < 0) reverseWinding(part);
     parts.push(part);
   });
   return parts;
@@ -429,6 +458,15 @@ function positionsOnly(geometry: BufferGeometry): BufferGeometry {
   for (let i = 0; i < triangles; i++) indices[i] = index !== null ? index.getX(i) : i;
   part.setIndex(new BufferAttribute(indices, 1));
   return part;
+}
+
+function reverseWinding(geometry: BufferGeometry): void {
+  const index = geometry.getIndex() as BufferAttribute;
+  for (let i = 0; i + 2 < index.count; i += 3) {
+    const b = index.getX(i + 1);
+    index.setX(i + 1, index.getX(i + 2));
+    index.setX(i + 2, b);
+  }
 }
 
 /** Whether any triangle of an indexed geometry has an area. */

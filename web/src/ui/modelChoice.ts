@@ -170,7 +170,7 @@ export class ModelChoice {
         else if (progress.fraction !== null) status.info(`Reading “${file.name}”: ${Math.round(progress.fraction * 100)}%`);
       });
       this.lastFile = model;
-      this.picker.close();
+      this.picker.closeChosen();
       this.stage.showLocal(model.geometry, { kind: 'file', name: model.name });
       status.info(`Showing “${model.name}” in all nine: ${count(model.vertices, 'vertex', 'vertices')}, ${count(model.triangles, 'triangle')}.`, { fadeAfterMs: NOTICE_MS });
     } catch (error) {

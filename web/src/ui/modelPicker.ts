@@ -98,6 +98,17 @@ export class ModelPicker {
     this.dialog.close();
   }
 
+  /**
+   * Close after a model was chosen: the nine show it now, and Enter is Next again.
+   * The dialog gives the focus back to "Models…", where Enter opened it again instead
+   * of breeding (found from outside).
+   */
+  closeChosen(): void {
+    this.dialog.close();
+    const focused = document.activeElement;
+    if (focused instanceof HTMLElement && focused !== document.body && !this.dialog.contains(focused)) focused.blur();
+  }
+
   /** Show the share section for the model on show. */
   private refreshShare(): void {
     const why = this.actions.whyNoShare();
@@ -160,7 +171,7 @@ export class ModelPicker {
     ); // prettier-ignore
     choose.addEventListener('click', () => void this.run(async () => {
       const problem = await pick();
-      if (problem === null) this.close();
+      if (problem === null) this.closeChosen();
       return problem;
     })); // prettier-ignore
     return el('li', {}, choose);
