@@ -65,6 +65,46 @@ def folded_faces(rest: np.ndarray, moved: np.ndarray, faces: np.ndarray) -> int:
     return int(np.count_nonzero((dots < 0) & (np.linalg.norm(before, axis=1) > 0)))
 
 
+def _parts(faces: np.ndarray, count: int) -> np.ndarray:
+    """Each face's connected part (faces sharing a vertex), numbered from 0: labels
+    spread as minima along the faces, with pointer jumping (trimesh's own needs scipy)."""
+    labels = np.arange(count)
+    while True:
+        lowest = labels.copy()
+        np.minimum.at(lowest, faces.ravel(), np.repeat(labels[faces].min(axis=1), 3))
+        lowest = lowest[lowest]
+        if np.array_equal(lowest, labels):
+            break
+        labels = lowest
+    return np.unique(labels[faces[:, 0]], return_inverse=True)[1]
+
+
+def _outward(mesh: Mesh) -> Mesh:
+    """``mesh`` with each closed part's faces turned to enclose a positive volume. An
+    inside-out part (a mirrored copy whose winding was not turned back, found from
+    outside) would print as a hole in space; the rest pose decides, exactly, and the
+    displaced frame keeps the same faces."""
+    faces = mesh.faces
+    if len(faces) == 0:
+        return mesh
+    labels = _parts(faces, len(mesh.vertices))
+    a, b, c = (mesh.vertices[faces[:, i]] for i in range(3))
+    volumes = np.zeros(labels.max() + 1)
+    np.add.at(volumes, labels, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0)
+    # A part is closed when each of its edges is used twice (one int64 key an edge).
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1).astype(np.int64)
+    _, first, uses = np.unique(edges[:, 0] * len(mesh.vertices) + edges[:, 1], return_index=True, return_counts=True)
+    open_parts = np.zeros(volumes.size, dtype=bool)
+    open_parts[labels[first[uses != 2] // 3]] = True
+    turned = (volumes < 0) & ~open_parts
+    if not turned.any():
+        return mesh
+    flip = turned[labels]
+    faces = faces.copy()
+    faces[flip] = faces[flip][:, ::-1]
+    return Mesh(mesh.vertices, vertex_normals(mesh.vertices, faces), faces)
+
+
 def printable(genome: Genome, mesh: Mesh, t: float = 0.0, amplitude: float = 1.0, size_mm: float = DEFAULT_SIZE_MM,
               max_displacement: float = numeric.DEFAULT_MAX_DISPLACEMENT) -> Printable:
     """The welded, displaced frame at ``t``, scaled so the rest pose's extent is ``size_mm``."""
@@ -73,6 +113,7 @@ def printable(genome: Genome, mesh: Mesh, t: float = 0.0, amplitude: float = 1.0
         # A sliver that welding collapses: say so, not an STL of no facets with a 200.
         raise InvalidExport("nothing is left to print: every triangle of the model collapses when its coincident "
                             "vertices are merged (it is thinner than a printer's precision)")
+    rest = _outward(rest)
     moved = rest.vertices + displacements(genome, rest, t, amplitude, max_displacement)
     folds = folded_faces(rest.vertices, moved, rest.faces)
     vertices = (moved * (size_mm / NORMALISED_EXTENT)) @ Y_UP_TO_Z_UP.T

@@ -118,3 +118,21 @@ def test_folded_faces_count_what_the_file_holds(genome, t):
     assert exported.facts["Folded-Faces"] == str(expected)
     if genome is MIRROR:
         assert expected > len(rest.faces) // 4
+
+
+def test_an_inside_out_part_prints_outward_and_an_open_one_is_left_alone():
+    # Found from outside: a mirrored copy whose winding was not turned back printed with
+    # a negative volume, under "no folded faces".
+    box = trimesh.creation.box()
+    inside_out = box.copy()
+    inside_out.apply_translation([3, 0, 0])
+    inside_out.invert()
+    sheet = trimesh.Trimesh([[0, 5, 0], [1, 5, 0], [0, 6, 0]], [[0, 2, 1]])  # open: its side is its own
+    both = trimesh.util.concatenate([box, inside_out, sheet])
+    mesh = Mesh(np.asarray(both.vertices, float), None, np.asarray(both.faces, np.int64))
+    still = validate_genome({"mode": "uniform", "trees": [0.0]})
+    part = print3d.printable(still, mesh)
+    bodies = trimesh.Trimesh(part.vertices, part.faces, process=False).split(only_watertight=True)
+    assert len(bodies) == 2 and all(body.volume > 0 for body in bodies)
+    sheet_faces = [f for f in part.faces if set(f) <= set(range(16, 19))]
+    assert len(sheet_faces) == 1 and list(sheet_faces[0]) == [16, 18, 17]
