@@ -9,6 +9,7 @@ nothing of HTTP or the database.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -341,6 +342,26 @@ def normalisation(mesh: Mesh) -> tuple[tuple[float, float, float], float]:
     extent = float((high - low).max())
     centre = (low + high) / 2
     return (float(centre[0]), float(centre[1]), float(centre[2])), NORMALISED_EXTENT / extent if extent > 0 else 1.0
+
+
+def source_normalisation(raw: Any) -> tuple[tuple[float, float, float], float] | None:
+    """(centre, scale) that take the file a model was made from into shapebreeder
+    units, as its uploader's page recorded them (``userData.source``: the file's box
+    centre and largest extent, before it normalised the model), or None. The stored
+    model is already normalised, so its own box says only centre 0, scale 1."""
+    geometries = raw.get("geometries") if isinstance(raw, dict) else None
+    first = geometries[0] if isinstance(geometries, list) and geometries else raw
+    user = first.get("userData") if isinstance(first, dict) else None
+    source = user.get("source") if isinstance(user, dict) else None
+    if not isinstance(source, dict):
+        return None
+    centre, extent = source.get("centre"), source.get("extent")
+    numbers = centre + [extent] if isinstance(centre, list) and len(centre) == 3 else None
+    if numbers is None or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in numbers):
+        return None
+    if not all(math.isfinite(v) and abs(v) < 1e18 for v in numbers) or not extent > 0:
+        return None
+    return (float(centre[0]), float(centre[1]), float(centre[2])), NORMALISED_EXTENT / float(extent)
 
 
 def normalise(mesh: Mesh) -> Mesh:

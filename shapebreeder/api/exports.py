@@ -12,7 +12,7 @@ from ..export.files import export_file
 from ..expr import glsl, hlsl
 from ..expr.simplify import simplify_genome
 from ..expr.tree import Genome, validate_genome
-from ..meshes import normalisation, parse_model
+from ..meshes import normalisation, parse_model, source_normalisation
 from ..storage import models as model_store
 from ..storage.errors import NotFound
 from ..storage.samples import DEFAULT_MODEL_ID
@@ -35,7 +35,10 @@ EXPOSED_HEADERS = "Content-Length, Content-Disposition, " + ", ".join(
 def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
     genome = simplify_genome(genome)  # the same shape, fewer operations per vertex
     if target in ENGINE_SHADERS:
-        centre, scale = normalisation(parse_model(json.loads(model_store.get(database(), model_id).geometry)))
+        raw = json.loads(model_store.get(database(), model_id).geometry)
+        # A model shared from a file is stored normalised: the file's own units, as its
+        # page recorded them, are what the engine's mesh will be in.
+        centre, scale = source_normalisation(raw) or normalisation(parse_model(raw))
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
     else:
         if not model_store.exists(database(), model_id):  # a 404 whatever the target, as for the engines'

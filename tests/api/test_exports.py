@@ -126,3 +126,22 @@ def test_engine_shaders_carry_the_models_normalisation(client):
         # (sample models are stored centred at 0 with extent 2; the upload sits at 100..140 on x)
         assert "float3(120.0, 1.0, 1.0)" in other["code"] and "0.25" in other["code"]
     assert client.get(f"/api/perturbations/{created['id']}/shader?target=unity&model=nope").status_code == 404
+
+
+def test_engine_shaders_of_a_model_shared_from_a_file_are_in_the_files_own_units(client):
+    # Found from outside: the page shares a model normalised (centred, 10 across), so
+    # Unity's file said centre 0, scale 1 for a model 3 units across at x = 1000. The
+    # page records the file's box as userData.source; the engines' constants use it.
+    normalised = [-5.0, -5.0, 0.0, 5.0, -5.0, 0.0, -5.0, 5.0, 0.0]
+    geometry = {"data": {"attributes": {"position": {"itemSize": 3, "type": "Float32Array", "array": normalised}}}}
+    shared = {**geometry, "userData": {"source": {"centre": [1000.0, -500.0, 30.0], "extent": 4.0}}}
+    far = client.post("/api/models", json={"name": "far", "model": shared}).get_json()["id"]
+    for target in ("unity", "unreal"):
+        code = client.post("/api/shaders", json={"genome": GENOME, "target": target, "model": far}).get_json()["code"]
+        assert "float3(1000.0, (-500.0), 30.0)" in code and ("SB_SCALE = 2.5;" in code or "return 2.5;" in code)
+    # A record that is not numbers is not trusted: the stored box says what it can.
+    for source in ({"centre": [1, 2], "extent": 1}, {"centre": [1, 2, "3"], "extent": 1}, {"centre": [0, 0, 0], "extent": 0},
+                   {"centre": [0, 0, 1e300], "extent": 1}, "far"):
+        odd = client.post("/api/models", json={"name": "odd", "model": {**geometry, "userData": {"source": source}}})
+        code = client.post("/api/shaders", json={"genome": GENOME, "target": "unity", "model": odd.get_json()["id"]}).get_json()["code"]
+        assert "SB_CENTRE = float3(0.0, 0.0, 0.0)" in code and "SB_SCALE = 1.0;" in code, source

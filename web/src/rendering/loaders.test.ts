@@ -251,6 +251,17 @@ describe('modelJson', () => {
     expect(text).not.toMatch(/\d\.\d{6,}/);
   });
 
+  it('carries the file’s own units, so the engines’ shaders can be used on the original', async () => {
+    // A tetrahedron 2 across in x, centred at (1000, -500, 30) before normalising.
+    const obj = 'v 999 -500 30\nv 1001 -500 30\nv 1000 -499.5 30\nv 1000 -500 30.5\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n';
+    const geometry = preparedGeometry(await parseModel(obj, 'obj'));
+    const { json } = modelJson(geometry);
+    const stored = (json['geometries'] as { userData?: { source?: { centre: number[]; extent: number } } }[])[0]!;
+    expect(stored.userData?.source?.extent).toBeCloseTo(2, 5);
+    expect(stored.userData?.source?.centre.map((v) => Math.round(v * 100) / 100)).toEqual([1000, -499.75, 30.25]);
+    expect(Math.max(...size(geometryFromJson(json)).toArray())).toBeCloseTo(MODEL_EXTENT, 3); // the shape itself normalised
+  });
+
   it('names the server’s vertex limit', () => {
     const big = new BufferGeometry();
     big.setAttribute('position', new BufferAttribute(new Float32Array(3 * 500_001), 3));

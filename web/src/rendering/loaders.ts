@@ -6,7 +6,7 @@
 //
 //   const model = await loadModelFile(file, (progress) => show(progress));
 //   grid.setGeometry(model.geometry);
-import { BufferAttribute, BufferGeometry, BufferGeometryLoader, ObjectLoader, Vector3 } from 'three';
+import { Box3, BufferAttribute, BufferGeometry, BufferGeometryLoader, ObjectLoader, Vector3 } from 'three';
 import type { Mesh, Object3D } from 'three';
 import type { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
 import { mergeGeometries, mergeVertices } from 'three/addons/utils/BufferGeometryUtils.js';
@@ -288,6 +288,8 @@ export function preparedGeometry(root: Object3D | BufferGeometry): BufferGeometr
     if (!Number.isFinite(position.array[i])) throw new ModelFileError('it has a vertex that is not a finite number.');
   }
   requireDrawable(used);
+  used.computeBoundingBox();
+  const box = used.boundingBox?.clone() ?? null; // normaliseGeometry recomputes it in place
   try {
     normaliseGeometry(used);
   } catch (error) {
@@ -302,6 +304,10 @@ export function preparedGeometry(root: Object3D | BufferGeometry): BufferGeometr
   welded.computeVertexNormals();
   welded.computeBoundingBox();
   welded.computeBoundingSphere();
+  // Where the file's own units were, so a shader exported for the shared copy can say
+  // how to use it on the original (found from outside: Unity's file read centre 0,
+  // scale 1 for a model 3 units across at x = 1000). Kept by toJSON as userData.
+  if (box !== null) welded.userData = { source: sourceUnits(box) };
   return welded;
 }
 
@@ -458,6 +464,13 @@ function positionsOnly(geometry: BufferGeometry): BufferGeometry {
   for (let i = 0; i < triangles; i++) indices[i] = index !== null ? index.getX(i) : i;
   part.setIndex(new BufferAttribute(indices, 1));
   return part;
+}
+
+/** The box's centre and largest extent, the file's units before normalising. */
+function sourceUnits(box: Box3): { centre: [number, number, number]; extent: number } {
+  const size = box.getSize(new Vector3());
+  const centre = box.getCenter(new Vector3());
+  return { centre: [centre.x, centre.y, centre.z], extent: Math.max(size.x, size.y, size.z) };
 }
 
 function reverseWinding(geometry: BufferGeometry): void {
