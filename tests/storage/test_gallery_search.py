@@ -21,12 +21,7 @@ QUERIES = ["sin", "SIN", "wave", "e_2", "_", "%", "100%", "\\", "brûl", "σιν
 
 def test_either_spacing_of_a_product_finds_either_and_rows_stored_spaced_are_rewritten(database_url):
     # Equations print `0.3*sin(x)` since 0007; entries saved before read `0.3 * sin(x)`.
-    database = _at_revision(database_url, "0006")
-    with database.engine.begin() as connection:  # a row as 0006's code stored it
-        connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
-                                "has_thumbnail, owner_token_hash, created_at) VALUES ('old', '', '{}', "
-                                "'0.3 * sin(x) / y', 'old\n\n0.3 * sin(x) / y', NULL, false, 'h', '2026-01-01')"))
-    upgrade(database)
+    database = _upgraded_from(database_url, "0006", "old", "0.3 * sin(x) / y", "old\n\n0.3 * sin(x) / y")
     new, _ = store.add(database, "new", "", GENOME, "0.3*sin(x)/z", None, None, None)
     for q in ("0.3 * sin(x)", "0.3*sin(x)", "0.3 *sin(X)", "sin(x) /"):
         assert sorted(r.name for r in store.list_page(database, q, True, 10, None).rows) == ["new", "old"], q
@@ -119,6 +114,18 @@ def _at_revision(database_url: str, revision: str) -> Database:
     return database
 
 
+def _upgraded_from(database_url: str, revision: str, name: str, equation: str, searched: str) -> Database:
+    """A database with one row stored as ``revision``'s code stored it, then upgraded."""
+    database = _at_revision(database_url, revision)
+    with database.engine.begin() as connection:
+        connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
+                                "has_thumbnail, owner_token_hash, created_at) VALUES (:name, '', '{}', :equation, "
+                                ":searched, NULL, false, 'h', '2026-01-01')"),
+                           {"name": name, "equation": equation, "searched": searched})
+    upgrade(database)
+    return database
+
+
 def test_migration_0002_carries_thumbnails_and_search_over(database_url):
     database = _at_revision(database_url, "0001")
     with database.engine.begin() as connection:
@@ -164,12 +171,7 @@ def test_pages_cross_ties_in_created_at(database_url):
 
 def test_search_is_case_folded_and_rows_stored_lower_cased_are_folded_on_upgrade(database_url):
     # str.lower keeps "ß" and a final "ς": "strasse" did not find "Straße" (found from outside).
-    database = _at_revision(database_url, "0003")
-    with database.engine.begin() as connection:  # a row as 0003's code stored it
-        connection.execute(text("INSERT INTO perturbations (name, note, genome, text, search_text, model_id, "
-                                "has_thumbnail, owner_token_hash, created_at) VALUES ('Große Straße', '', '{}', "
-                                "'x', 'große straße\n\nx', NULL, false, 'h', '2026-01-01')"))
-    upgrade(database)
+    database = _upgraded_from(database_url, "0003", "Große Straße", "x", "große straße\n\nx")
     new, _ = store.add(database, "ΣΑΣ", "", GENOME, "x", None, None, None)
     assert [r.name for r in store.list_page(database, "strasse", True, 10, None).rows] == ["Große Straße"]
     assert [r.name for r in store.list_page(database, "GROSSE", True, 10, None).rows] == ["Große Straße"]
