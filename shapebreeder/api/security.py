@@ -4,8 +4,8 @@ configured), and a rate limit on writes.
 Settings (app config, defaulting to environment variables):
 - CORS_ORIGINS (SHAPEBREEDER_CORS_ORIGINS): comma-separated origins allowed to call the
   API from another site, e.g. ``https://a.example,https://b.example``; default none.
-- RATE_LIMIT (SHAPEBREEDER_RATE_LIMIT): writes (POST, DELETE) per client address, in
-  flask-limiter's notation (``60/minute``, ``1000/hour;60/minute``); ``off`` disables it.
+- RATE_LIMIT (SHAPEBREEDER_RATE_LIMIT): writes (POST, DELETE) per client address, over
+  a sliding window, in flask-limiter's notation (``60/minute``, ``1000/hour;60/minute``); ``off`` disables it.
   A bake or a loop (GET or POST) counts as EXPORT_COST writes.
 - RATE_LIMIT_STORAGE (SHAPEBREEDER_RATE_LIMIT_STORAGE): where the counts live; the default
   ``database://`` is the app's own database (storage/rate_limits.py), which every worker

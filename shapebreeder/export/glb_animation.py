@@ -3,8 +3,9 @@
 The loop is the front end's (web/src/clock.ts): t runs over [-10, 10] at speed 1x, so
 the file's clock is t + 10 seconds, 20 s per loop.  K frames are baked at evenly
 spaced t; their displacements (K x 3V) are compressed into the fewest morph targets
-that keep every frame within TOLERANCE, with an SVD: at most K, so every loop fits.  Each component's weights are shifted and scaled into [0, 1] (Blender's
-importer clamps shape-key sliders to the first key's range, [0, 1]) and the shift,
+that keep every frame within TOLERANCE, with an SVD: at most K, so every loop fits.
+Each component's weights are shifted and scaled into [0, 1] (Blender's importer
+clamps shape-key sliders to the first key's range, [0, 1]) and the shift,
 with the frames' mean, is folded into the base POSITION, so
 
     POSITION(frame k) = base + sum_j weights[k, j] * target_j    (0 <= weights <= 1)

@@ -38,7 +38,7 @@ def _escape_like(text_: str) -> str:
     return text_.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
 
 
-_AROUND_PRODUCTS = re.compile(r"\s*([*/])\s*")
+_AROUND_PRODUCTS = re.compile(r"[ \t]*([*/])[ \t]*")  # not across the fields' newlines
 
 
 def search_form(text: str) -> str:

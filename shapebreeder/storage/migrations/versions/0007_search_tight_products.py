@@ -23,7 +23,7 @@ branch_labels = None
 depends_on = None
 
 BATCH = 1000
-_AROUND_PRODUCTS = re.compile(r"\s*([*/])\s*")
+_AROUND_PRODUCTS = re.compile(r"[ \t]*([*/])[ \t]*")  # not across the fields' newlines
 _ROWS = sa.table("perturbations", sa.column("id", sa.Integer), sa.column("name", sa.Text),
                  sa.column("note", sa.Text), sa.column("text", sa.Text), sa.column("search_text", sa.Text))
 
