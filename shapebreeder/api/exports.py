@@ -34,17 +34,28 @@ EXPOSED_HEADERS = "Content-Length, Content-Disposition, " + ", ".join(
 
 def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
     genome = simplify_genome(genome)  # the same shape, fewer operations per vertex
+    if target == "three":  # positions in shapebreeder units, as the grid's: no model's units
+        if not model_store.exists(database(), model_id):  # a 404 whatever the target, as for the others
+            raise NotFound("model", model_id)
+        return ShaderOut(target=target, filename=SHADER_FILES[target], code=glsl.three_export(genome))
+    raw = json.loads(model_store.get(database(), model_id).geometry)
+    # A model shared from a file is stored normalised: the file's own units, as its page
+    # recorded them, are what the person's own mesh is in.
+    centre, scale = source_normalisation(raw) or normalisation(parse_model(raw))
     if target in ENGINE_SHADERS:
-        raw = json.loads(model_store.get(database(), model_id).geometry)
-        # A model shared from a file is stored normalised: the file's own units, as its
-        # page recorded them, are what the engine's mesh will be in.
-        centre, scale = source_normalisation(raw) or normalisation(parse_model(raw))
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
     else:
-        if not model_store.exists(database(), model_id):  # a 404 whatever the target, as for the engines'
-            raise NotFound("model", model_id)
-        code = glsl.TARGETS[target](genome)
+        code = _with_units(glsl.TARGETS[target](genome), centre, scale)
     return ShaderOut(target=target, filename=SHADER_FILES[target], code=code)
+
+
+def _with_units(code: str, centre: tuple[float, float, float], scale: float) -> str:
+    """The GLSL ES and Godot shaders take the model's units as uniforms: say this
+    model's after the first line (GLSL's #version must come first)."""
+    first, rest = code.split("\n", 1)
+    values = ", ".join(glsl.literal(v) for v in centre)
+    return (f"{first}\n// For this model: model_scale = {glsl.literal(scale)}, model_centre = vec3({values}).\n"
+            f"{rest}")
 
 
 def download(genome: Genome, model_id: str, fmt: str, stem: str, **settings) -> Response:

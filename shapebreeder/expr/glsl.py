@@ -356,8 +356,8 @@ def standalone_vertex_shader(genome: Genome) -> str:
     """A complete GLSL ES 3.00 vertex shader (WebGL2 / OpenGL ES 3)."""
     return f"""\
 #version 300 es
-// shapebreeder perturbation, standalone.  model_scale converts model units to
-// shapebreeder units (model centred, largest extent 10).
+// shapebreeder perturbation, standalone.  (position - model_centre) * model_scale
+// converts model units to shapebreeder units (model centred, largest extent 10).
 precision highp float;
 in vec3 position;
 in vec3 normal;
@@ -368,11 +368,13 @@ uniform float time;
 uniform float amplitude;
 uniform float max_displacement;
 uniform float model_scale;
+uniform vec3 model_centre;
 out vec3 vViewPosition;
 out vec3 vNormal;
 {displacement_function(genome)}
 void main() {{
-  vec3 p = position + sb_displacement(position * model_scale, normal, time, amplitude, max_displacement) / model_scale;
+  vec3 p = position + sb_displacement((position - model_centre) * model_scale, normal, time, amplitude,
+                                     max_displacement) / model_scale;
   vec4 mvPosition = modelViewMatrix * vec4(p, 1.0);
   vViewPosition = -mvPosition.xyz;
   vNormal = normalize(normalMatrix * normal);
@@ -385,16 +387,18 @@ def godot_shader(genome: Genome) -> str:
     """A Godot 4 spatial ``.gdshader`` applying the perturbation in vertex()."""
     return f"""\
 shader_type spatial;
-// shapebreeder perturbation for Godot 4.  model_scale converts model units to
-// shapebreeder units (model centred, largest extent 10).  Normals are not
+// shapebreeder perturbation for Godot 4.  (VERTEX - model_centre) * model_scale
+// converts model units to shapebreeder units (model centred, largest extent 10).  Normals are not
 // recomputed: use a flat-shaded material or recompute in fragment().
 uniform float amplitude = 1.0;
 uniform float max_displacement = {literal(DEFAULT_MAX_DISPLACEMENT)};
 uniform float model_scale = 1.0;
+uniform vec3 model_centre = vec3(0.0);
 uniform float time_scale = 1.0;
 {displacement_function(genome)}
 void vertex() {{
-  VERTEX += sb_displacement(VERTEX * model_scale, NORMAL, TIME * time_scale, amplitude, max_displacement) / model_scale;
+  VERTEX += sb_displacement((VERTEX - model_centre) * model_scale, NORMAL, TIME * time_scale, amplitude,
+                            max_displacement) / model_scale;
 }}
 """
 

@@ -139,6 +139,11 @@ def test_engine_shaders_of_a_model_shared_from_a_file_are_in_the_files_own_units
     for target in ("unity", "unreal"):
         code = client.post("/api/shaders", json={"genome": GENOME, "target": target, "model": far}).get_json()["code"]
         assert "float3(1000.0, (-500.0), 30.0)" in code and ("SB_SCALE = 2.5;" in code or "return 2.5;" in code)
+    # The GLSL ES and Godot shaders take them as uniforms (model_centre new): said in a comment.
+    for target, first in (("glsl", "#version 300 es"), ("godot", "shader_type spatial;")):
+        code = client.post("/api/shaders", json={"genome": GENOME, "target": target, "model": far}).get_json()["code"]
+        assert code.splitlines()[0] == first and "model_centre" in code
+        assert code.splitlines()[1] == "// For this model: model_scale = 2.5, model_centre = vec3(1000.0, (-500.0), 30.0)."
     # A record that is not numbers is not trusted: the stored box says what it can.
     for source in ({"centre": [1, 2], "extent": 1}, {"centre": [1, 2, "3"], "extent": 1}, {"centre": [0, 0, 0], "extent": 0},
                    {"centre": [0, 0, 1e300], "extent": 1}, "far"):
