@@ -222,6 +222,10 @@ def shader_command(args) -> int:
         code = make(genome, norm)
     else:
         code = glsl.TARGETS[args.target](genome)
+        if args.model and args.target != "three":  # three's snippet works in shapebreeder units
+            from .meshes import normalisation
+
+            code = glsl.with_model_units(code, *normalisation(_load_model(args.model)))
     if args.output and args.output != "-":
         _writable(args.output)
         _write(args.output, code.encode())
@@ -290,7 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
     shader_parser = commands.add_parser("shader", help="print a perturbation's shader")
     shader_parser.add_argument("--perturbation", required=True, help="a saved perturbation's id, or a .json file")
     shader_parser.add_argument("--target", choices=["three", "glsl", "godot", "unity", "unreal"], default="glsl")
-    shader_parser.add_argument("--model", help="unity, unreal: the three.js JSON model whose normalisation to carry")
+    shader_parser.add_argument("--model", help="the three.js JSON model whose normalisation to carry (unity, unreal; "
+                               "glsl and godot say it in a comment)")
     shader_parser.add_argument("-o", "--output")
     shader_parser.add_argument("--database")
     shader_parser.set_defaults(run=shader_command)

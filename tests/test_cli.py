@@ -81,6 +81,11 @@ def test_engine_shaders_carry_the_model_normalisation(tmp_path, capsys):
     assert "ShapebreederPerturbation_float" in code and f"SB_SCALE = {scale!r}"[:20] in code
     assert main(["shader", "--perturbation", str(genome_file), "--target", "unreal"]) == 0
     assert "TransformLocalVectorToWorld" in capsys.readouterr().out
+    # GLSL ES and Godot take them as uniforms: the model's values are said on the second line.
+    assert main(["shader", "--perturbation", str(genome_file), "--target", "godot",
+                 "--model", str(SAMPLES_DIR / "bunny.json")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "shader_type spatial;" and lines[1].startswith("// For this model: model_scale = ")
 
 
 # --- bad input: one line and a failing status, nothing written (found from outside) ---------

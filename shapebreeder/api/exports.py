@@ -45,17 +45,9 @@ def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
     if target in ENGINE_SHADERS:
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
     else:
-        code = _with_units(glsl.TARGETS[target](genome), centre, scale)
+        code = glsl.with_model_units(glsl.TARGETS[target](genome), centre, scale)
     return ShaderOut(target=target, filename=SHADER_FILES[target], code=code)
 
-
-def _with_units(code: str, centre: tuple[float, float, float], scale: float) -> str:
-    """The GLSL ES and Godot shaders take the model's units as uniforms: say this
-    model's after the first line (GLSL's #version must come first)."""
-    first, rest = code.split("\n", 1)
-    values = ", ".join(glsl.literal(v) for v in centre)
-    return (f"{first}\n// For this model: model_scale = {glsl.literal(scale)}, model_centre = vec3({values}).\n"
-            f"{rest}")
 
 
 def download(genome: Genome, model_id: str, fmt: str, stem: str, **settings) -> Response:

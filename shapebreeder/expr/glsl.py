@@ -420,3 +420,11 @@ def operations(code: str) -> int:
 
 
 TARGETS = {"three": three_export, "glsl": standalone_vertex_shader, "godot": godot_shader}
+
+
+def with_model_units(code: str, centre: tuple[float, float, float], scale: float) -> str:
+    """A GLSL ES or Godot shader with one model's ``model_scale`` and ``model_centre``
+    said in a comment after its first line (GLSL's #version must come first)."""
+    first, rest = code.split("\n", 1)
+    values = ", ".join(literal(v) for v in centre)
+    return f"{first}\n// For this model: model_scale = {literal(scale)}, model_centre = vec3({values}).\n{rest}"
