@@ -12,11 +12,11 @@ from ..export.files import export_file
 from ..expr import glsl, hlsl
 from ..expr.simplify import simplify_genome
 from ..expr.tree import Genome, validate_genome
-from ..meshes import normalisation, parse_model, source_normalisation
+from ..meshes import parse_model
 from ..storage import models as model_store
 from ..storage.errors import NotFound
 from ..storage.samples import DEFAULT_MODEL_ID
-from .context import database
+from .context import database, model_units
 from .endpoints import endpoint
 from .schemas import BakeIn, ShaderIn, ShaderOut
 
@@ -38,10 +38,9 @@ def shader_code(genome: Genome, target: str, model_id: str) -> ShaderOut:
         if not model_store.exists(database(), model_id):  # a 404 whatever the target, as for the others
             raise NotFound("model", model_id)
         return ShaderOut(target=target, filename=SHADER_FILES[target], code=glsl.three_export(genome))
-    raw = json.loads(model_store.get(database(), model_id).geometry)
     # A model shared from a file is stored normalised: the file's own units, as its page
     # recorded them, are what the person's own mesh is in.
-    centre, scale = source_normalisation(raw) or normalisation(parse_model(raw))
+    centre, scale = model_units(model_id)
     if target in ENGINE_SHADERS:
         code = ENGINE_SHADERS[target](genome, hlsl.Normalisation(centre, scale))
     else:

@@ -74,8 +74,7 @@ class DatabaseStorage(Storage, SlidingWindowCounterSupport, TimestampedSlidingWi
         with self._bounded(write=True) as connection:
             hits = connection.execute(_HIT, {"key": _fit(key), "amount": amount, "expires": now + expiry,
                                              "now": now}).scalar_one()
-        if random.random() < SWEEP_SHARE:
-            self._sweep(now)
+        self._maybe_sweep(now)
         return int(hits)
 
     # --- the sliding window counter (limits' SlidingWindowCounterSupport) ----------
@@ -95,8 +94,7 @@ class DatabaseStorage(Storage, SlidingWindowCounterSupport, TimestampedSlidingWi
                     raise _Refused
         except _Refused:
             return False
-        if random.random() < SWEEP_SHARE:
-            self._sweep(now)
+        self._maybe_sweep(now)
         return True
 
     def get_sliding_window(self, key: str, expiry: int) -> tuple[int, float, int, float]:
@@ -111,6 +109,10 @@ class DatabaseStorage(Storage, SlidingWindowCounterSupport, TimestampedSlidingWi
     def clear_sliding_window(self, key: str, expiry: int) -> None:
         for window in self.sliding_window_keys(key, expiry, time.time()):
             self.clear(window)
+
+    def _maybe_sweep(self, now: float) -> None:
+        if random.random() < SWEEP_SHARE:
+            self._sweep(now)
 
     def _sweep(self, now: float) -> None:
         """Expired windows deleted in a transaction of their own, rows another sweep
